@@ -29,10 +29,7 @@ Pose PoseFromWorldRotations(const Skeleton& skeleton,
 
 void Finish(const Skeleton& skeleton, const Relaxation& relaxation,
             Pose* pose) {
-  for (int d = 0; d < skeleton.num_dofs(); ++d) {
-    pose->angles[d] = WrapIntoLimits(pose->angles[d], skeleton.dof(d).lower,
-                                     skeleton.dof(d).upper);
-  }
+  WrapPoseIntoLimits(skeleton, pose);
   pose->world_t_root = relaxation.OptimalRootTranslation(*pose);
 }
 
@@ -76,6 +73,13 @@ double WrapIntoLimits(double theta, double lower, double upper) {
   if (t <= upper) return t;
   // Outside the arc: the nearer end, going either way round the circle.
   return (t - upper) <= (lower + two_pi - t) ? upper : lower;
+}
+
+void WrapPoseIntoLimits(const Skeleton& skeleton, Pose* pose) {
+  for (int d = 0; d < skeleton.num_dofs(); ++d) {
+    pose->angles[d] = WrapIntoLimits(pose->angles[d], skeleton.dof(d).lower,
+                                     skeleton.dof(d).upper);
+  }
 }
 
 std::vector<RoundedPose> RoundSolution(const Skeleton& skeleton,

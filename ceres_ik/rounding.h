@@ -44,6 +44,8 @@ Eigen::Matrix3d ProjectToSO3(const Eigen::Matrix3d& m);
 // theta moved by multiples of 2 pi into [lower, lower + 2 pi), then, if
 // still above `upper`, to the circularly nearer end of [lower, upper].
 double WrapIntoLimits(double theta, double lower, double upper);
+// WrapIntoLimits on every angle of `pose`.
+void WrapPoseIntoLimits(const Skeleton& skeleton, Pose* pose);
 
 // All candidates, in the order kHinge, kGlobal, kRank3. `solution` must be a
 // solution of relaxation.problem() (factors[Relaxation::kGramBlock]).

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "ceres_ik/local_ik.h"
+#include "ceres_ik/rounding.h"
 #include "ceres_ik/synthetic.h"
 
 namespace ceres_ik {
@@ -167,15 +168,41 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                   ? rounded[best_rounded].pose
                   : RandomStart(*skeleton_, observations, &random);
   summary->best_candidate = best_rounded;
-  LocalIkSolver::Options local;
-  local.limit_weight = options_.limit_weight;
-  local.hard_limits = true;
-  local.max_iterations = options_.max_refinement_iterations;
+  LocalIkSolver::Options hard;
+  hard.limit_weight = options_.limit_weight;
+  hard.hard_limits = true;
+  hard.max_iterations = options_.max_refinement_iterations;
+  // Ceres' projected steps stall where the optimum lies on a limit (measured
+  // on hand-end poses: 0.01-0.05 mm from an exact fit, "parameter tolerance
+  // reached"); then a second try runs with the limits as the eq. (16)
+  // penalty and, from that pose wrapped into the limits, bounded again.
+  LocalIkSolver::Options soft = hard;
+  soft.hard_limits = false;
+  const double scale2 =
+      relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
+  auto within_gap = [&](const Pose& p) {
+    const double f = ObjectiveF(*skeleton_, observations, p);
+    return f - summary->lower_bound_mm2 <=
+           options_.gap_tolerance_relative * (scale2 + f);
+  };
   double best_cost = std::numeric_limits<double>::infinity();
   auto refine_candidate = [&](Pose candidate, size_t index) {
+    const Pose start = candidate;
     LocalIkSolver::Summary local_summary;
-    LocalIkSolver::Solve(local, *skeleton_, observations, &candidate,
+    LocalIkSolver::Solve(hard, *skeleton_, observations, &candidate,
                          &local_summary);
+    if (!within_gap(candidate)) {
+      Pose second = start;
+      LocalIkSolver::Solve(soft, *skeleton_, observations, &second,
+                           &local_summary);
+      WrapPoseIntoLimits(*skeleton_, &second);
+      LocalIkSolver::Solve(hard, *skeleton_, observations, &second,
+                           &local_summary);
+      if (ObjectiveF(*skeleton_, observations, second) <
+          ObjectiveF(*skeleton_, observations, candidate)) {
+        candidate = second;
+      }
+    }
     const double cost = Cost15(*skeleton_, observations, candidate);
     summary->candidates[index].refined_cost_mm = cost;
     if (cost < best_cost) {
@@ -198,8 +225,6 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     summary->cost_mm = Cost15(*skeleton_, observations, best);
     summary->objective_f_mm2 = ObjectiveF(*skeleton_, observations, best);
     summary->max_limit_violation_rad = MaxLimitViolation(*skeleton_, best);
-    const double scale2 =
-        relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
     summary->gap_tolerance_mm2 =
         options_.gap_tolerance_relative * (scale2 + summary->objective_f_mm2);
     summary->gap_mm2 = summary->objective_f_mm2 - summary->lower_bound_mm2;

@@ -60,6 +60,8 @@ DEFINE_bool(local_hard_limits, false,
             "its costs are not costs of valid poses. On: every local cost "
             "is a valid pose's, the fair reference for SDP-IK and its "
             "certificate.");
+DEFINE_int32(report_pose, -1,
+             "Print SDP-IK's FullReport of this pose (0-based) to stderr.");
 DEFINE_double(sdp_max_time_s, -1.0,
               "SDP stage time limit, s (default: SdpIkProblem's).");
 
@@ -278,6 +280,10 @@ int Run() {
       if (run_sdp) {
         Pose pose;
         r.has_sdp = sdp_ik.Solve(observations, &pose, &r.sdp);
+        if (p == FLAGS_report_pose) {
+          std::fprintf(stderr, "%s pose %d\n%s", setting.Name().c_str(), p,
+                       r.sdp.FullReport().c_str());
+        }
         if (r.has_sdp && p < FLAGS_csdp_poses) {
           std::string error;
           if (sdp::WriteSdpa(sdp_ik.relaxation().problem(), tmp_sdpa, &error)) {
