@@ -1,5 +1,6 @@
 #include "ceres_ik/sdp_ik_problem.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -211,12 +212,21 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
       summary->best_candidate = static_cast<int>(index);
     }
   };
-  if (refine) {
-    for (size_t c = 0; c < rounded.size(); ++c) {
-      if (options_.refine_all_candidates ||
-          static_cast<int>(c) == best_rounded) {
-        refine_candidate(rounded[c].pose, c);
+  if (refine && best_rounded >= 0) {
+    // Lowest rounded cost first; the others only while the certificate
+    // fails (a certified pose is optimal to the tolerance already).
+    std::vector<size_t> order(rounded.size());
+    for (size_t c = 0; c < order.size(); ++c) order[c] = c;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return summary->candidates[a].rounded_cost_mm <
+             summary->candidates[b].rounded_cost_mm;
+    });
+    for (size_t c : order) {
+      if (c != order.front() &&
+          (!options_.refine_all_candidates || within_gap(best))) {
+        break;
       }
+      refine_candidate(rounded[c].pose, c);
     }
   }
   summary->refinement_ms = MillisecondsSince(stage);
@@ -326,9 +336,13 @@ std::string SdpIkProblem::Summary::FullReport() const {
   out << "  max limit violation    " << max_limit_violation_rad << " rad\n";
   for (size_t c = 0; c < candidates.size(); ++c) {
     out << "  candidate " << RoundingMethodToString(candidates[c].method)
-        << ": rounded " << candidates[c].rounded_cost_mm << " mm, refined "
-        << candidates[c].refined_cost_mm << " mm"
-        << (static_cast<int>(c) == best_candidate ? "  (best)" : "") << "\n";
+        << ": rounded " << candidates[c].rounded_cost_mm << " mm, ";
+    if (candidates[c].refined_cost_mm >= 0.0) {
+      out << "refined " << candidates[c].refined_cost_mm << " mm";
+    } else {
+      out << "not refined";
+    }
+    out << (static_cast<int>(c) == best_candidate ? "  (best)" : "") << "\n";
   }
   out << "  time                   " << total_ms << " ms (relaxation "
       << relaxation_ms << ", sdp " << sdp_ms << ", rounding " << rounding_ms

@@ -56,8 +56,9 @@ class SdpIkProblem {
     // Warm-start the SDP from the previous Solve (same skeleton and
     // observed joints).
     bool warm_start = true;
-    // Refine every rounding candidate (true) or only the one with the lowest
-    // rounded cost.
+    // Refine the rounding candidates in order of rounded cost until one
+    // meets the certificate (true), or only the one with the lowest rounded
+    // cost (false).
     bool refine_all_candidates = true;
     // The refinement: Levenberg-Marquardt on eq. (16) with the angles also
     // bounded to their limits, so the result satisfies them exactly.
