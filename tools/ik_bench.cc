@@ -27,6 +27,7 @@
 #include "ceres_ik/synthetic.h"
 #include "gflags/gflags.h"
 #include "glog/logging.h"
+#include "sdp/csdp.h"
 #include "sdp/sdpa_io.h"
 #include "tools/svg.h"
 
@@ -126,26 +127,12 @@ struct PoseResult {
 
 // Runs csdp on `file`; returns wall ms and the optimum of our minimisation
 // (csdp prints the negated value, docs/sdp_solver.md).
+// csdp on the exported file; `value` is the minimum (WriteSdpa negates).
 bool RunCsdp(const std::string& file, double* ms, double* value) {
-  const std::string command = "csdp '" + file + "' 2>/dev/null";
-  const Clock::time_point start = Clock::now();
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"),
-                                             pclose);
-  if (!pipe) return false;
-  char line[512];
-  bool found = false;
-  while (fgets(line, sizeof(line), pipe.get()) != nullptr) {
-    const std::string text(line);
-    const std::string key = "Primal objective value:";
-    const size_t at = text.find(key);
-    if (at != std::string::npos) {
-      *value = -std::strtod(text.c_str() + at + key.size(), nullptr);
-      found = true;
-    }
-  }
-  pipe.reset();
-  *ms = MillisecondsSince(start);
-  return found;
+  const sdp::CsdpRun run = sdp::RunCsdp(file);
+  *ms = run.wall_ms;
+  *value = -run.primal_objective;
+  return run.ok;
 }
 
 // The best cost over the first k starts, and their total time.

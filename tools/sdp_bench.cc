@@ -24,9 +24,7 @@
 #include <gflags/gflags.h>
 #include <glob.h>
 #include <glog/logging.h>
-#include <spawn.h>
 #include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -42,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "sdp/csdp.h"
 #include "sdp/sdpa_io.h"
 #include "sdp/solver.h"
 
@@ -61,8 +60,6 @@ DEFINE_double(initial_penalty, 0.0,
               "Solver::Options::initial_penalty (0: automatic).");
 DEFINE_double(penalty_growth, 4.0, "Solver::Options::penalty_growth.");
 
-extern char** environ;
-
 namespace {
 
 namespace sdp = ceres_ik::sdp;
@@ -75,45 +72,15 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Runs `csdp file`, stdout to a temp file; returns wall seconds, sets the
-// printed primal objective and the child's peak RSS (kB).
+// Runs `csdp file` (sdp/csdp.h); returns false if it could not run, else
+// sets wall seconds, the printed primal objective and the child's peak RSS.
 bool RunCsdp(const std::string& file, double* seconds, double* objective,
              long* rss_kb) {
-  char out_path[] = "/tmp/sdp_bench_csdpXXXXXX";
-  const int fd = mkstemp(out_path);
-  if (fd < 0) return false;
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, fd, 1);
-  posix_spawn_file_actions_adddup2(&actions, fd, 2);
-  std::vector<char*> argv = {const_cast<char*>(FLAGS_csdp.c_str()),
-                             const_cast<char*>(file.c_str()), nullptr};
-  pid_t pid;
-  const Clock::time_point t0 = Clock::now();
-  const int rc = posix_spawnp(&pid, FLAGS_csdp.c_str(), &actions, nullptr,
-                              argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    close(fd);
-    unlink(out_path);
-    return false;
-  }
-  int status = 0;
-  struct rusage usage;
-  wait4(pid, &status, 0, &usage);
-  *seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  *rss_kb = usage.ru_maxrss;
-  close(fd);
-  std::ifstream in(out_path);
-  std::string line;
-  *objective = NAN;
-  const std::string key = "Primal objective value:";
-  while (std::getline(in, line)) {
-    const size_t p = line.find(key);
-    if (p != std::string::npos)
-      *objective = std::strtod(line.c_str() + p + key.size(), nullptr);
-  }
-  unlink(out_path);
+  const sdp::CsdpRun run = sdp::RunCsdp(file, FLAGS_csdp);
+  if (run.exit_code < 0) return false;
+  *seconds = run.wall_ms * 1e-3;
+  *objective = run.ok ? run.primal_objective : NAN;
+  *rss_kb = run.peak_rss_kb;
   return true;
 }
 
