@@ -247,17 +247,17 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                                   : options_.fallback_random_starts;
   if (refine && !summary->certified && fallback_starts > 0) {
     stage = Clock::now();
-    // Alternate uniform random starts with the best pose so far perturbed
-    // (the rounding is often near a good basin), and stop as soon as the
-    // certificate holds.
-    const Pose anchor = best;
+    // Uniform random poses and, every third start, the best pose so far
+    // perturbed (the rounding is often near a good basin), stopping as soon
+    // as the certificate holds. (Starts from random 3-D projections of the SDP
+    // factor did no better on noisy body-all poses: 35 vs 38 of 40 within
+    // 0.1 mm of the best of 20 local starts.)
     for (int k = 0; k < fallback_starts && !summary->certified; ++k) {
       Candidate candidate;
       candidate.method = RoundingMethod::kRandomStart;
-      summary->candidates.push_back(candidate);
       Pose start = RandomStart(*skeleton_, observations, &random);
-      if (k % 2 == 1 && !rounded.empty()) {
-        start = anchor;
+      if (k % 3 == 1 && !rounded.empty()) {
+        start = best;
         for (int d = 0; d < skeleton_->num_dofs(); ++d) {
           const DofInfo& info = skeleton_->dof(d);
           start.angles[d] = std::min(
@@ -268,6 +268,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
         }
         start.world_t_root = relaxation_.OptimalRootTranslation(start);
       }
+      summary->candidates.push_back(candidate);
       summary->candidates.back().rounded_cost_mm =
           Cost15(*skeleton_, observations, start);
       refine_candidate(start, summary->candidates.size() - 1);
