@@ -181,10 +181,11 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   soft.hard_limits = false;
   const double scale2 =
       relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
-  auto within_gap = [&](const Pose& p) {
+  // f - d within `fraction` of the certificate's tolerance.
+  auto within_gap = [&](const Pose& p, double fraction) {
     const double f = ObjectiveF(*skeleton_, observations, p);
     return f - summary->lower_bound_mm2 <=
-           options_.gap_tolerance_relative * (scale2 + f);
+           fraction * options_.gap_tolerance_relative * (scale2 + f);
   };
   double best_cost = std::numeric_limits<double>::infinity();
   auto refine_candidate = [&](Pose candidate, size_t index) {
@@ -192,7 +193,9 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     LocalIkSolver::Summary local_summary;
     LocalIkSolver::Solve(hard, *skeleton_, observations, &candidate,
                          &local_summary);
-    if (!within_gap(candidate)) {
+    // A stall inside the tolerance is retried too: on CMU frames (L about
+    // 1 m) the tolerance allows 0.02 mm RMS where an exact fit exists.
+    if (!within_gap(candidate, 1e-3)) {
       Pose second = start;
       LocalIkSolver::Solve(soft, *skeleton_, observations, &second,
                            &local_summary);
@@ -213,8 +216,10 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     }
   };
   if (refine && best_rounded >= 0) {
-    // Lowest rounded cost first; the others only while the certificate
-    // fails (a certified pose is optimal to the tolerance already).
+    // Lowest rounded cost first; the others only while f - d exceeds a
+    // thousandth of the certificate's tolerance (on CMU frames a first
+    // candidate within the tolerance was 0.09 mm RMS from an exact fit
+    // another candidate reached).
     std::vector<size_t> order(rounded.size());
     for (size_t c = 0; c < order.size(); ++c) order[c] = c;
     std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
@@ -223,7 +228,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     });
     for (size_t c : order) {
       if (c != order.front() &&
-          (!options_.refine_all_candidates || within_gap(best))) {
+          (!options_.refine_all_candidates || within_gap(best, 1e-3))) {
         break;
       }
       refine_candidate(rounded[c].pose, c);
@@ -247,16 +252,16 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                                   : options_.fallback_random_starts;
   if (refine && !summary->certified && fallback_starts > 0) {
     stage = Clock::now();
-    // Uniform random poses and, every third start, the best pose so far
-    // perturbed (the rounding is often near a good basin), stopping as soon
-    // as the certificate holds. (Starts from random 3-D projections of the SDP
+    // Alternately a uniform random pose and the best pose so far perturbed
+    // (the rounding is often near a good basin), stopping as soon as the
+    // certificate holds. (Starts from random 3-D projections of the SDP
     // factor did no better on noisy body-all poses: 35 vs 38 of 40 within
     // 0.1 mm of the best of 20 local starts.)
     for (int k = 0; k < fallback_starts && !summary->certified; ++k) {
       Candidate candidate;
       candidate.method = RoundingMethod::kRandomStart;
       Pose start = RandomStart(*skeleton_, observations, &random);
-      if (k % 3 == 1 && !rounded.empty()) {
+      if (k % 2 == 1 && !rounded.empty()) {
         start = best;
         for (int d = 0; d < skeleton_->num_dofs(); ++d) {
           const DofInfo& info = skeleton_->dof(d);
