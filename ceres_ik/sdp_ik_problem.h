@@ -56,9 +56,9 @@ class SdpIkProblem {
     // Warm-start the SDP from the previous Solve (same skeleton and
     // observed joints).
     bool warm_start = true;
-    // Refine the rounding candidates in order of rounded cost until one
-    // meets the certificate (true), or only the one with the lowest rounded
-    // cost (false).
+    // Refine the rounding candidates in order of rounded cost until f - d is
+    // within a thousandth of the certificate's tolerance (true), or only the
+    // one with the lowest rounded cost (false).
     bool refine_all_candidates = true;
     // The refinement: Levenberg-Marquardt on eq. (16) with the angles also
     // bounded to their limits, so the result satisfies them exactly.
@@ -66,9 +66,9 @@ class SdpIkProblem {
     int max_refinement_iterations = 100;  // > 0.
     // When the certificate fails (relaxation not tight, or a rounding that
     // refines into a local minimum), also refine up to this many seeded
-    // starts: uniform within the limits and, every third start, the best pose
-    // so far with every angle perturbed by N(0, fallback_perturbation_rad),
-    // keeping the best and stopping once the certificate holds. 0 disables.
+    // starts, alternately uniform within the limits and the best pose so far
+    // with every angle perturbed by N(0, fallback_perturbation_rad), keeping
+    // the best and stopping once the certificate holds. 0 disables.
     int fallback_random_starts = 20;
     double fallback_perturbation_rad = 0.3;
     uint64_t seed = 1;
