@@ -8,7 +8,7 @@
 #include "ceres/ceres.h"
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/ceres_settings_check.h"
-#include "ceres_ik/internal/ceres_settings_check.h"
+#include "ceres_ik/internal/multi_frame_inputs.h"
 #include "ceres_ik/residuals.h"
 #include "sdp/internal/logging.h"
 
@@ -218,16 +218,10 @@ void BoneCalibration::Calibrate(const Options& options,
                                 Skeleton* calibrated, std::vector<Pose>* poses,
                                 Summary* summary) {
   CHECK(calibrated != nullptr && poses != nullptr && summary != nullptr);
-  *summary = Summary();
+  if (!internal::CheckMultiFrameInputs(options, observations.size(), summary)) {
+    return;
+  }
   std::string error;
-  if (!options.IsValid(&error)) {
-    summary->message = "invalid options: " + error;
-    return;
-  }
-  if (observations.empty()) {
-    summary->message = "no frames";
-    return;
-  }
   for (size_t f = 0; f < observations.size(); ++f) {
     if (!ValidateObservations(skeleton, observations[f], &error)) {
       summary->message =

@@ -11,6 +11,7 @@
 
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "ceres_ik/internal/multi_frame_inputs.h"
 #include "ceres_ik/synthetic.h"
 #include "sdp/internal/logging.h"
 
@@ -96,11 +97,8 @@ void SolveChunk(const SequenceSolver::Options& options,
                            &tracked, &local_summary);
       if (local_summary.IsSolutionUsable()) {
         report.tracking_cost_mm = local_summary.cost_mm;
-        double threshold = options.reseed_absolute_mm;
-        if (!recent_costs.empty()) {
-          threshold = std::max(
-              threshold, options.reseed_median_factor * Median(recent_costs));
-        }
+        const double threshold =
+            SequenceSolver::ReseedThreshold(options, recent_costs);
         report.reseed_threshold_mm = threshold;
         report.pose = tracked;
         report.cost_mm = local_summary.cost_mm;
@@ -293,6 +291,14 @@ bool SequenceSolver::Options::IsValid(std::string* error) const {
   return true;
 }
 
+double SequenceSolver::ReseedThreshold(
+    const Options& options, const std::vector<double>& recent_costs_mm) {
+  if (recent_costs_mm.empty()) return options.reseed_absolute_mm;
+  const double m = Median(recent_costs_mm);
+  return m <= options.reseed_absolute_mm ? options.reseed_absolute_mm
+                                         : options.reseed_median_factor * m;
+}
+
 void SequenceSolver::Solve(const Options& options, const Skeleton& skeleton,
                            const std::vector<Observations>& observations,
                            std::vector<FrameReport>* frames, Summary* summary,
@@ -300,15 +306,8 @@ void SequenceSolver::Solve(const Options& options, const Skeleton& skeleton,
   CHECK(frames != nullptr);
   CHECK(summary != nullptr);
   const Clock::time_point start = Clock::now();
-  *summary = Summary();
   frames->clear();
-  std::string error;
-  if (!options.IsValid(&error)) {
-    summary->message = "invalid options: " + error;
-    return;
-  }
-  if (observations.empty()) {
-    summary->message = "no frames";
+  if (!internal::CheckMultiFrameInputs(options, observations.size(), summary)) {
     return;
   }
   const int num_frames = static_cast<int>(observations.size());
@@ -406,18 +405,50 @@ std::vector<Observations> ObservationsFromMotion(
 
 namespace {
 
-void FinishErrorReport(const std::vector<double>& joint_sum,
-                       const std::vector<int>& joint_count, double total_sum,
-                       int total_count, JointErrorReport* report) {
-  report->mean_mm = total_count > 0 ? total_sum / total_count : 0.0;
-  report->joint_mean_mm.assign(joint_sum.size(), 0.0);
-  for (size_t j = 0; j < joint_sum.size(); ++j) {
-    if (joint_count[j] > 0) {
-      report->joint_mean_mm[j] = joint_sum[j] / joint_count[j];
-    }
+// Per-joint and per-frame means of joint errors (mm) over frames.
+class JointErrorAccumulator {
+ public:
+  explicit JointErrorAccumulator(int num_joints)
+      : joint_sum_(num_joints, 0.0), joint_count_(num_joints, 0) {}
+
+  void Add(int joint, double error_mm) {
+    frame_errors_.push_back(error_mm);
+    joint_sum_[joint] += error_mm;
+    ++joint_count_[joint];
+    report_.max_mm = std::max(report_.max_mm, error_mm);
   }
-  report->median_frame_mean_mm = Median(report->frame_mean_mm);
-}
+
+  void EndFrame() {
+    double frame_sum = 0.0;
+    for (double e : frame_errors_) frame_sum += e;
+    total_sum_ += frame_sum;
+    total_count_ += static_cast<int>(frame_errors_.size());
+    report_.frame_mean_mm.push_back(
+        frame_errors_.empty() ? 0.0 : frame_sum / frame_errors_.size());
+    frame_errors_.clear();
+  }
+
+  JointErrorReport Finish() {
+    report_.num_frames = static_cast<int>(report_.frame_mean_mm.size());
+    report_.mean_mm = total_count_ > 0 ? total_sum_ / total_count_ : 0.0;
+    report_.joint_mean_mm.assign(joint_sum_.size(), 0.0);
+    for (size_t j = 0; j < joint_sum_.size(); ++j) {
+      if (joint_count_[j] > 0) {
+        report_.joint_mean_mm[j] = joint_sum_[j] / joint_count_[j];
+      }
+    }
+    report_.median_frame_mean_mm = Median(report_.frame_mean_mm);
+    return report_;
+  }
+
+ private:
+  std::vector<double> joint_sum_;
+  std::vector<int> joint_count_;
+  std::vector<double> frame_errors_;  // Of the current frame.
+  double total_sum_ = 0.0;
+  int total_count_ = 0;
+  JointErrorReport report_;
+};
 
 }  // namespace
 
@@ -425,64 +456,35 @@ JointErrorReport CompareJointPositions(const Skeleton& skeleton,
                                        const std::vector<Pose>& solved,
                                        const std::vector<Pose>& recorded) {
   CHECK_EQ(solved.size(), recorded.size());
-  JointErrorReport report;
-  report.num_frames = static_cast<int>(solved.size());
-  const int n = skeleton.num_joints();
-  std::vector<double> joint_sum(n, 0.0);
-  std::vector<int> joint_count(n, 0);
-  double total = 0.0;
-  int count = 0;
+  JointErrorAccumulator errors(skeleton.num_joints());
   for (size_t f = 0; f < solved.size(); ++f) {
     CHECK(solved[f].IsValidFor(skeleton));
     CHECK(recorded[f].IsValidFor(skeleton));
     const std::vector<Eigen::Vector3d> x = JointPositions(skeleton, solved[f]);
     const std::vector<Eigen::Vector3d> y =
         JointPositions(skeleton, recorded[f]);
-    double frame_sum = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double e = (x[j] - y[j]).norm();
-      frame_sum += e;
-      joint_sum[j] += e;
-      ++joint_count[j];
-      report.max_mm = std::max(report.max_mm, e);
+    for (int j = 0; j < skeleton.num_joints(); ++j) {
+      errors.Add(j, (x[j] - y[j]).norm());
     }
-    total += frame_sum;
-    count += n;
-    report.frame_mean_mm.push_back(frame_sum / n);
+    errors.EndFrame();
   }
-  FinishErrorReport(joint_sum, joint_count, total, count, &report);
-  return report;
+  return errors.Finish();
 }
 
 JointErrorReport CompareToObservations(
     const Skeleton& skeleton, const std::vector<Pose>& solved,
     const std::vector<Observations>& observations) {
   CHECK_EQ(solved.size(), observations.size());
-  JointErrorReport report;
-  report.num_frames = static_cast<int>(solved.size());
-  const int n = skeleton.num_joints();
-  std::vector<double> joint_sum(n, 0.0);
-  std::vector<int> joint_count(n, 0);
-  double total = 0.0;
-  int count = 0;
+  JointErrorAccumulator errors(skeleton.num_joints());
   for (size_t f = 0; f < solved.size(); ++f) {
     CHECK(solved[f].IsValidFor(skeleton));
     const std::vector<Eigen::Vector3d> x = JointPositions(skeleton, solved[f]);
-    double frame_sum = 0.0;
     for (const JointObservation& o : observations[f].joints) {
-      const double e = (x[o.joint] - o.position).norm();
-      frame_sum += e;
-      joint_sum[o.joint] += e;
-      ++joint_count[o.joint];
-      report.max_mm = std::max(report.max_mm, e);
+      errors.Add(o.joint, (x[o.joint] - o.position).norm());
     }
-    const int m = static_cast<int>(observations[f].joints.size());
-    total += frame_sum;
-    count += m;
-    report.frame_mean_mm.push_back(m > 0 ? frame_sum / m : 0.0);
+    errors.EndFrame();
   }
-  FinishErrorReport(joint_sum, joint_count, total, count, &report);
-  return report;
+  return errors.Finish();
 }
 
 }  // namespace ceres_ik

@@ -23,11 +23,15 @@
 //     sit at their limits, as clamped motion's do);
 //   * a warm-started frame whose cost (15) exceeds the reseed threshold
 //
-//       tau = max(reseed_absolute_mm, reseed_median_factor * m)
+//       tau = reseed_absolute_mm                   if m <= reseed_absolute_mm
+//       tau = reseed_median_factor * m             otherwise
 //
 //     with m the median cost (15) of the last `reseed_median_window` frames
 //     of the chunk, is solved again by SDP-IK and the lower-cost pose kept
-//     (so a reseed never makes a frame worse);
+//     (so a reseed never makes a frame worse). Exact data (m within the
+//     floor) reseeds every frame above the floor, so a track that drifts
+//     slowly out of the exact fit cannot lift the median term over it;
+//     noisy data reseeds on jumps relative to its median;
 //   * with sdp_every_frame, every frame is solved by SDP-IK (its SDP warm
 //     start still carries from frame to frame within the chunk).
 //
@@ -87,10 +91,10 @@ class SequenceSolver {
     SdpIkProblem::Options sdp;
     // Solve every frame with SDP-IK instead of tracking.
     bool sdp_every_frame = false;
-    // Reseed threshold tau (see the file comment): absolute floor (mm,
-    // >= 0), factor on the running median (>= 1) and the median's window
-    // (frames, >= 1). tau = +inf (never reseed) if reseed_absolute_mm is
-    // infinite.
+    // Reseed threshold tau (see the file comment and ReseedThreshold):
+    // absolute floor (mm, >= 0), factor on the running median (>= 1) and
+    // the median's window (frames, >= 1). tau = +inf (never reseed) if
+    // reseed_absolute_mm is infinite.
     double reseed_absolute_mm = 0.1;
     double reseed_median_factor = 3.0;
     int reseed_median_window = 32;
@@ -173,6 +177,11 @@ class SequenceSolver {
     // Every frame has a pose.
     bool IsSolutionUsable() const { return num_frames > 0 && num_failed == 0; }
   };
+
+  // tau of the file comment for the costs (15) of the chunk's recent frames
+  // (at most reseed_median_window of them; none: the floor).
+  static double ReseedThreshold(const Options& options,
+                                const std::vector<double>& recent_costs_mm);
 
   // Solves every frame of `observations` (each valid for `skeleton`).
   // `frames` gets one report per frame, in order. Invalid options: no

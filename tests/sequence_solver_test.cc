@@ -62,6 +62,20 @@ std::vector<Pose> Poses(const std::vector<SequenceSolver::FrameReport>& r) {
   return poses;
 }
 
+// tau against its definition: the floor while the recent median is within
+// it (exact data, also when the costs drift up slowly), the factor times the
+// median above it (noise).
+TEST(SequenceSolver, ReseedThresholdIsTheFloorWhileTheMedianIsExact) {
+  SequenceSolver::Options options;  // Floor 0.1 mm, factor 3.
+  EXPECT_EQ(SequenceSolver::ReseedThreshold(options, {}), 0.1);
+  // A slow drift: median 0.06 mm. The floor, not 3 * 0.06 = 0.18 mm.
+  EXPECT_EQ(SequenceSolver::ReseedThreshold(options, {0.02, 0.06, 0.09}), 0.1);
+  EXPECT_EQ(SequenceSolver::ReseedThreshold(options, {1e-10, 0.1, 0.1}), 0.1);
+  // Noisy costs: median 2 mm, tau = 6 mm.
+  EXPECT_DOUBLE_EQ(SequenceSolver::ReseedThreshold(options, {1.0, 2.0, 9.0}),
+                   6.0);
+}
+
 TEST(SequenceSolver, OptionsValidation) {
   SequenceSolver::Options options;
   std::string error;

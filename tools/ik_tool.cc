@@ -53,11 +53,11 @@ DEFINE_string(export_sdpa, "",
               "sdp_ik: write the SDP that is solved (first frame) to this "
               "SDPA sparse file (.dat-s); csdp FILE reaches the same optimum.");
 DEFINE_double(sdp_max_time_s, -1.0,
-              "sdp_ik: time limit of the SDP stage in seconds (default: "
-              "SdpIkProblem's).");
+              "sdp_ik and sequence mode's SDP-IK frames: time limit of the "
+              "SDP stage in seconds (default: SdpIkProblem's).");
 DEFINE_int32(fallback_starts, -1,
-             "sdp_ik: random starts refined when the certificate fails "
-             "(default: SdpIkProblem's).");
+             "sdp_ik and sequence mode's SDP-IK frames: random starts "
+             "refined when the certificate fails (default: SdpIkProblem's).");
 DEFINE_string(rotation_cuts, "root",
               "sdp_ik: conv(SO(3)) cuts on none, the root or all frames.");
 DEFINE_string(local_method, "lm",
