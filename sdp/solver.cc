@@ -1,6 +1,8 @@
 #include "sdp/solver.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -91,6 +93,9 @@ bool Solver::Options::IsValid(std::string* error) const {
   if (!(max_penalty > 0.0)) return fail("max_penalty must be > 0");
   if (!(boundary_multiplier >= 0.0) || !std::isfinite(boundary_multiplier))
     return fail("boundary_multiplier must be finite and >= 0");
+  if (!(kkt_newton_infeasibility >= 0.0))
+    return fail("kkt_newton_infeasibility must be >= 0");
+  if (max_kkt_iterations < 1) return fail("max_kkt_iterations must be >= 1");
   if (dense_eigen_max_size < 0)
     return fail("dense_eigen_max_size must be >= 0");
   if (verbosity < 0) return fail("verbosity must be >= 0");
@@ -1177,11 +1182,366 @@ class TrustRegionSolver {
     return res;
   }
   long cg_iterations() const { return cg_iterations_; }
+  void ResetRadius() { radius_ = 0.0; }
 
  private:
   const Model& model_;
   double radius_ = 0.0;
   long cg_iterations_ = 0;
+};
+
+// Newton's method on the KKT system of the factored problem at a fixed rank
+// (docs/sdp_solver.md Sec. 3.2):
+//   min <C, YY^T>  s.t.  A(YY^T) = b,  Y on the manifold,
+//   grad_M l(Y; y) = 0,  h(Y) = A(YY^T) - b = 0,  l = <C, YY^T> - y^T h,
+// one step solving, in an orthonormal basis B of the tangent space,
+//   [B^T (H - W) B + delta I,  B^T J^T] [u ]   [-g]
+//   [J B,                     -delta I ] [-dy] = [-h]
+// (dense LDL^T) with H = 2 S_y (x) I_r the Euclidean Hessian of l, W the
+// Weingarten term (eq. 5), J the constraint Jacobian, then
+// Y <- R(Y + B u), y <- y + dy. delta = clamp(|F|, 1e-12, 1e-4) (F the KKT
+// residual) regularises the O(r) gauge directions Y Omega (null vectors of
+// both H and J) and the near-singular directions of a degenerate SDP
+// (not strictly complementary, non-unique optimum), vanishing at a solution.
+// A full step whose residual |F|^2 does not fall gets a second-order
+// correction (the O(|u|^2) error of the quadratic constraints, the Maratos
+// effect), then halvings. The iterate is adopted only when it converges, and
+// any KKT point it reaches is checked by the certificate: a saddle of the
+// rank-r problem shows as lambda_min(S) < 0 and the staircase climbs.
+struct KktResult {
+  int iterations = 0;
+  double gradient_norm = 0.0;
+  double residual_norm = 0.0;
+  bool converged = false;
+};
+
+class KktNewtonSolver {
+ public:
+  KktNewtonSolver(const Model& model, int verbosity)
+      : model_(model), verbosity_(verbosity) {}
+
+  // Largest problem (factor variables + ALM constraints) it is used for.
+  static constexpr int kMaxDimension = 1500;
+
+  bool Applicable() const {
+    return model_.num_alm() > 0 &&
+           model_.num_vars() + model_.num_alm() <= kMaxDimension;
+  }
+
+  // Iterates from (x, y) while the KKT residual falls; returns the result
+  // and leaves (x, y) at the last accepted iterate. converged: ||g|| <=
+  // gradient_tolerance and ||h|| <= feasibility_tolerance (scaled units).
+  KktResult Solve(Eigen::VectorXd* x, Eigen::VectorXd* y,
+                  double gradient_tolerance, double feasibility_tolerance,
+                  int max_iterations, Clock::time_point deadline) {
+    KktResult res;
+    double gn, hn;
+    Residual(*x, *y, &gn, &hn);
+    double phi = gn * gn + hn * hn;
+    Eigen::VectorXd x_new, y_new, u, dy;
+    for (int it = 0; it < max_iterations; ++it) {
+      res.gradient_norm = gn;
+      res.residual_norm = hn;
+      if (!std::isfinite(phi)) return res;
+      if (gn <= gradient_tolerance && hn <= feasibility_tolerance) {
+        res.converged = true;
+        // One more step polishes to round-off for free when it helps.
+        if (gn <= 1e-3 * gradient_tolerance &&
+            hn <= 1e-3 * feasibility_tolerance)
+          return res;
+      }
+      if (Clock::now() > deadline) return res;
+      // Levenberg-Marquardt-like regularisation: large far away (the KKT
+      // matrix of a degenerate SDP is nearly singular), vanishing near a
+      // solution so that the convergence stays fast.
+      reg_ = std::min(1e-4, std::max(1e-12, std::sqrt(phi)));
+      if (!Step(*x, *y, &u, &dy)) return res;
+      ++res.iterations;
+      bool accepted = false;
+      double alpha = 1.0;
+      for (int ls = 0; ls < 5; ++ls) {
+        const bool soc = ls == 1;
+        if (ls >= 2) alpha *= 0.5;
+        if (soc) {
+          // Second-order correction (Maratos effect): the full step's
+          // constraint error is O(|u|^2); remove it with the same
+          // factorisation, a least-norm step back towards h = 0.
+          Eigen::VectorXd h_new;
+          double obj;
+          model_.Forward(x_new, &obj, &h_new);
+          h_new -= model_.b_;
+          Eigen::VectorXd uc;
+          Correction(h_new, &uc);
+          x_new += uc;
+          model_.Retract(&x_new);
+        } else {
+          x_new = *x + alpha * u;
+          model_.Retract(&x_new);
+        }
+        y_new = *y + alpha * dy;
+        double gn2, hn2;
+        Residual(x_new, y_new, &gn2, &hn2);
+        const double phi2 = gn2 * gn2 + hn2 * hn2;
+        if (verbosity_ >= 3)
+          LOG(INFO) << "    kkt step " << it << " alpha " << alpha
+                    << (soc ? " soc" : "") << " |g| " << gn2 << " |h| " << hn2
+                    << " reg " << reg_;
+        if (std::isfinite(phi2) && phi2 < phi) {
+          accepted = true;
+          x->swap(x_new);
+          y->swap(y_new);
+          const double ratio = phi2 / phi;
+          gn = gn2;
+          hn = hn2;
+          phi = phi2;
+          // Round-off floor reached: stop once the tolerances hold.
+          if (ratio > 0.25 && res.converged) {
+            res.gradient_norm = gn;
+            res.residual_norm = hn;
+            return res;
+          }
+          break;
+        }
+      }
+      if (!accepted) break;
+    }
+    res.gradient_norm = gn;
+    res.residual_norm = hn;
+    res.converged = gn <= gradient_tolerance && hn <= feasibility_tolerance;
+    return res;
+  }
+
+  // Multipliers at a KKT point x: y = y_anchor + z with z minimising
+  // |grad_M l(x; y_anchor + z)|^2 + mu |z|^2 (linear least squares in z).
+  // Newton's dy is arbitrary (up to 1 / eps) along dependent constraints,
+  // which leaves grad l unchanged but spoils S_y and the bound (truss1);
+  // anchored at the augmented-Lagrangian multipliers those components are
+  // kept as the ALM left them.
+  void LeastSquaresMultipliers(const Eigen::VectorXd& x,
+                               const Eigen::VectorXd& y_anchor,
+                               Eigen::VectorXd* y) {
+    const int nv = model_.num_vars(), m = model_.num_alm();
+    TangentBasis(x);
+    const int d = tangent_dim_;
+    J_.setZero(m, nv);
+    for (size_t k = 0; k < model_.blocks_.size(); ++k) {
+      const Block& b = model_.blocks_[k];
+      const auto Yk = model_.Y(x, static_cast<int>(k));
+      const int r = b.rank, o = b.offset;
+      for (size_t p = 0; p < b.prow.size(); ++p) {
+        const int i = b.prow[p], j = b.pcol[p];
+        for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+          const double v = (i == j ? 1.0 : 2.0) * b.cval[q];
+          for (int c = 0; c < r; ++c) {
+            J_(b.cidx[q], o + i * r + c) += v * Yk(j, c);
+            J_(b.cidx[q], o + j * r + c) += v * Yk(i, c);
+          }
+        }
+      }
+    }
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(nv), gt(d);
+    model_.Backward(x, y_anchor, &grad);
+    JB_.resize(m, d);
+    for (const Segment& s : segments_) {
+      JB_.middleCols(s.tan_offset, s.Q.cols()).noalias() =
+          J_.middleCols(s.var_offset, s.var_count) * s.Q;
+      gt.segment(s.tan_offset, s.Q.cols()).noalias() =
+          s.Q.transpose() * grad.segment(s.var_offset, s.var_count);
+    }
+    Eigen::MatrixXd G = JB_ * JB_.transpose();
+    const double mu = 1e-12 * std::max(1.0, G.diagonal().maxCoeff());
+    G.diagonal().array() += mu;
+    const Eigen::VectorXd z = G.ldlt().solve(JB_ * gt);
+    *y = y_anchor + z;
+  }
+
+ private:
+  // ||P grad l(Y; y)|| and ||h(Y)|| (scaled).
+  void Residual(const Eigen::VectorXd& x, const Eigen::VectorXd& y, double* gn,
+                double* hn) const {
+    Eigen::VectorXd g, h;
+    model_.Evaluate(x, y, 0.0, &g, &h);
+    model_.Project(x, &g);
+    *gn = g.norm();
+    *hn = h.norm();
+  }
+
+  struct Segment {
+    int var_offset = 0, var_count = 0, tan_offset = 0;
+    Eigen::MatrixXd Q;  // var_count x tangent dimension, orthonormal
+  };
+
+  // Orthonormal tangent basis, block diagonal by row groups.
+  void TangentBasis(const Eigen::VectorXd& x) {
+    segments_.clear();
+    int tan = 0;
+    for (size_t k = 0; k < model_.blocks_.size(); ++k) {
+      const Block& b = model_.blocks_[k];
+      const auto Yk = model_.Y(x, static_cast<int>(k));
+      const int r = b.rank;
+      auto add = [&](int row0, int rows, const Eigen::MatrixXd& normals) {
+        Segment s;
+        s.var_offset = b.offset + row0 * r;
+        s.var_count = rows * r;
+        s.tan_offset = tan;
+        if (normals.cols() == 0) {
+          s.Q = Eigen::MatrixXd::Identity(s.var_count, s.var_count);
+        } else {
+          Eigen::HouseholderQR<Eigen::MatrixXd> qr(normals);
+          const Eigen::MatrixXd Qf = qr.householderQ();
+          s.Q = Qf.rightCols(s.var_count - normals.cols());
+        }
+        tan += static_cast<int>(s.Q.cols());
+        segments_.push_back(std::move(s));
+      };
+      bool trace = false;
+      for (const Group& g : b.groups) trace = trace || g.trace;
+      if (trace) {
+        // Frobenius sphere: the only normal is vec(Y) (row-major).
+        Eigen::MatrixXd nrm(b.n * r, 1);
+        for (int i = 0; i < b.n; ++i)
+          for (int c = 0; c < r; ++c) nrm(i * r + c, 0) = Yk(i, c);
+        add(0, b.n, nrm);
+        continue;
+      }
+      for (int i = 0; i < b.n;) {
+        const int gi = b.row_group[i];
+        if (gi < 0) {
+          add(i, 1, Eigen::MatrixXd(r, 0));
+          ++i;
+          continue;
+        }
+        const Group& g = b.groups[gi];
+        const int p = g.size;
+        Eigen::MatrixXd nrm = Eigen::MatrixXd::Zero(p * r, p * (p + 1) / 2);
+        int col = 0;
+        for (int a = 0; a < p; ++a) {
+          for (int c = a; c < p; ++c, ++col) {
+            // d sym(V Y^T)_ac: rows a and c of V against rows c and a of Y.
+            for (int q = 0; q < r; ++q) {
+              nrm(a * r + q, col) += Yk(g.start + c, q);
+              nrm(c * r + q, col) += Yk(g.start + a, q);
+            }
+          }
+        }
+        add(g.start, p, nrm);
+        i = g.start + p;
+      }
+    }
+    tangent_dim_ = tan;
+  }
+
+  // Computes the Newton step; false when the factorisation fails.
+  bool Step(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+            Eigen::VectorXd* u, Eigen::VectorXd* dy) {
+    const int nv = model_.num_vars(), m = model_.num_alm();
+    TangentBasis(x);
+    const int d = tangent_dim_;
+    // Euclidean Hessian 2 S_y (x) I minus the Weingarten term.
+    std::vector<std::vector<double>> coef;
+    model_.Coefficients(y, &coef);
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(nv), h;
+    double obj;
+    model_.Forward(x, &obj, &h);
+    h -= model_.b_;
+    model_.Backward(x, y, &grad);
+    std::vector<std::vector<Eigen::MatrixXd>> wein;
+    model_.Weingarten(x, grad, &wein);
+    H_.setZero(nv, nv);
+    J_.setZero(m, nv);
+    for (size_t k = 0; k < model_.blocks_.size(); ++k) {
+      const Block& b = model_.blocks_[k];
+      const auto Yk = model_.Y(x, static_cast<int>(k));
+      const int r = b.rank, o = b.offset;
+      for (size_t p = 0; p < b.prow.size(); ++p) {
+        const int i = b.prow[p], j = b.pcol[p];
+        const double s = 2.0 * coef[k][p];
+        for (int c = 0; c < r; ++c) {
+          H_(o + i * r + c, o + j * r + c) += s;
+          if (i != j) H_(o + j * r + c, o + i * r + c) += s;
+        }
+        for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+          const int a = b.cidx[q];
+          const double v = (i == j ? 1.0 : 2.0) * b.cval[q];
+          for (int c = 0; c < r; ++c) {
+            J_(a, o + i * r + c) += v * Yk(j, c);
+            J_(a, o + j * r + c) += v * Yk(i, c);
+          }
+        }
+      }
+      for (size_t gi = 0; gi < b.groups.size(); ++gi) {
+        const Group& g = b.groups[gi];
+        if (g.trace) {
+          const double w = wein[k][gi](0, 0);
+          for (int v = 0; v < b.n * r; ++v) H_(o + v, o + v) -= w;
+          continue;
+        }
+        const Eigen::MatrixXd& M = wein[k][gi];
+        for (int a = 0; a < g.size; ++a)
+          for (int c = 0; c < g.size; ++c)
+            for (int q = 0; q < r; ++q)
+              H_(o + (g.start + a) * r + q, o + (g.start + c) * r + q) -=
+                  M(a, c);
+      }
+    }
+    // Reduce: K = [B^T H B + delta I, B^T J^T; J B, -eps I].
+    HB_.resize(nv, d);
+    JB_.resize(m, d);
+    for (const Segment& s : segments_) {
+      HB_.middleCols(s.tan_offset, s.Q.cols()).noalias() =
+          H_.middleCols(s.var_offset, s.var_count) * s.Q;
+      JB_.middleCols(s.tan_offset, s.Q.cols()).noalias() =
+          J_.middleCols(s.var_offset, s.var_count) * s.Q;
+    }
+    K_.setZero(d + m, d + m);
+    for (const Segment& s : segments_) {
+      K_.block(s.tan_offset, 0, s.Q.cols(), d).noalias() =
+          s.Q.transpose() * HB_.middleRows(s.var_offset, s.var_count);
+    }
+    const double hmax =
+        std::max(1.0, K_.topLeftCorner(d, d).cwiseAbs().maxCoeff());
+    const double delta = reg_ * hmax, eps = reg_;
+    K_.topLeftCorner(d, d).diagonal().array() += delta;
+    K_.block(d, 0, m, d) = JB_;
+    K_.block(0, d, d, m) = JB_.transpose();
+    K_.bottomRightCorner(m, m).diagonal().setConstant(-eps);
+    Eigen::VectorXd rhs(d + m);
+    for (const Segment& s : segments_)
+      rhs.segment(s.tan_offset, s.Q.cols()).noalias() =
+          -s.Q.transpose() * grad.segment(s.var_offset, s.var_count);
+    rhs.tail(m) = -h;
+    ldlt_.compute(K_);
+    if (ldlt_.info() != Eigen::Success) return false;
+
+    const Eigen::VectorXd sol = ldlt_.solve(rhs);
+    if (!sol.allFinite()) return false;
+    u->setZero(nv);
+    for (const Segment& s : segments_)
+      u->segment(s.var_offset, s.var_count).noalias() =
+          s.Q * sol.segment(s.tan_offset, s.Q.cols());
+    *dy = -sol.tail(m);
+    return true;
+  }
+
+  // Solves K [uc; w] = [0; -h] with the last factorisation (ambient uc).
+  void Correction(const Eigen::VectorXd& h, Eigen::VectorXd* uc) const {
+    const int d = tangent_dim_, m = model_.num_alm();
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(d + m);
+    rhs.tail(m) = -h;
+    const Eigen::VectorXd sol = ldlt_.solve(rhs);
+    uc->setZero(model_.num_vars());
+    for (const Segment& s : segments_)
+      uc->segment(s.var_offset, s.var_count).noalias() =
+          s.Q * sol.segment(s.tan_offset, s.Q.cols());
+  }
+
+  const Model& model_;
+  std::vector<Segment> segments_;
+  int tangent_dim_ = 0;
+  Eigen::MatrixXd H_, J_, HB_, JB_, K_;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  int verbosity_ = 0;
+  double reg_ = 1e-10;
 };
 
 struct Certificate {
@@ -1366,6 +1726,20 @@ Certificate ComputeCertificate(const Model& model, const Eigen::VectorXd& x,
 }
 
 constexpr int kMaxBoundaryRaises = 6;
+// Early saddle detection (Solve): relative infeasibility below which the
+// certificate is formed after every outer iteration, and the multiple of the
+// certificate tolerance that lambda_min must fall below.
+constexpr double kEarlyEscapeInfeasibility = 1e-5;
+constexpr double kEarlyEscapeFactor = 1e3;
+// |<C, X>| (user units) below which a problem with C >= 0 is left to the
+// trivial dual instead of the Newton-KKT polish.
+constexpr double kTrivialObjective = 1e-6;
+// Cost of one Hessian-vector product per factor variable (flops; ~6 us for
+// the 266 variables of the IK hand, i.e. 25-45 flops per variable here).
+constexpr double kHessianFlopsPerVariable = 30.0;
+constexpr int kEarlyEscapeHits = 1;
+// Saddle escapes inside a block already at its maximal rank, per solve.
+constexpr int kMaxInPlaceEscapes = 10;
 
 // Initial rank of a block whose rows are all in identity groups of size
 // >= 2 (a Stiefel product, e.g. rotation synchronisation, SE-Sync): p + 2
@@ -1519,6 +1893,7 @@ void Solver::Solve(const Options& options, const Problem& problem,
       options.initial_penalty > 0.0
           ? options.initial_penalty
           : std::max(1.0, std::sqrt(static_cast<double>(model.num_alm())));
+  const double initial_sigma = sigma;
   if (warm_ok) {
     const double s = model.sense_;
     for (int j = 0; j < model.num_alm(); ++j) {
@@ -1543,11 +1918,34 @@ void Solver::Solve(const Options& options, const Problem& problem,
   eig_options.dense_max_size = options.dense_eigen_max_size;
   InnerSolver lbfgs(model, options.lbfgs_memory);
   TrustRegionSolver trust_region(model);
+  KktNewtonSolver kkt(model, options.verbosity);
+  // ALM infeasibility below which the Newton-KKT polish is tried; lowered
+  // 10x after each refused attempt, reset per staircase level.
+  double kkt_next_try = options.kkt_newton_infeasibility;
+  int in_place_escapes = 0;
+  int early_hits = 0;
+  bool kkt_off = false;
+  double kkt_flops = 0.0;                // work of the Newton-KKT polish so far
+  Eigen::VectorXd x_pre_kkt, y_pre_kkt;  // the ALM iterate before a polish
+  double max_alm_scale = 0.0;
+  for (double a : model.alm_scale_) max_alm_scale = std::max(max_alm_scale, a);
+  // ||h|| (scaled) that guarantees the user infeasibility <= 0.1 tol.
+  const double kkt_feas_tol = 0.1 * options.feasibility_tolerance *
+                              (1.0 + model.b_norm_) /
+                              std::max(1e-300, max_alm_scale);
   const bool use_trust_region =
       options.inner_solver == InnerSolverType::kTrustRegion ||
       (options.inner_solver == InnerSolverType::kAutomatic &&
        model.num_alm() > 0);
   const double cert_tol = options.certificate_tolerance * (1.0 + model.c_max_);
+  // C >= 0 on every block: the trivial dual (0, 0) bounds the optimum by 0.
+  bool c_is_psd = model.num_alm() > 0;
+  if (c_is_psd) {
+    const Certificate c0 = ComputeCertificate(
+        model, x, Eigen::VectorXd::Zero(model.num_alm()), eig_options, true);
+    for (double l : c0.lambda_min)
+      c_is_psd = c_is_psd && l >= -cert_tol / model.c_scale_;
+  }
   auto user_infeasibility = [&](const Eigen::VectorXd& residual) {
     double s2 = 0.0;
     for (int j = 0; j < model.num_alm(); ++j) {
@@ -1610,6 +2008,58 @@ void Solver::Solve(const Options& options, const Problem& problem,
       primal = obj;
       infeas = user_infeasibility(residual);
       y -= sigma * residual;
+      // Not while the objective is ~0 and C >= 0: the trivial dual
+      // certifies there without accurate multipliers, and the polished point
+      // (elsewhere on the large optimal face of an exact IK fit) rounded
+      // worse in the CMU sequence test (0.09 mm instead of an exact fit).
+      const bool trivially_certified =
+          c_is_psd && std::fabs(obj) * model.c_scale_ <= kTrivialObjective;
+      // Newton-KKT polish (Sec. 3.2) once the augmented Lagrangian is close.
+      bool kkt_converged = false;
+      // Second multiplier candidate for the certificate after a converged
+      // Newton-KKT polish (KktNewtonSolver::LeastSquaresMultipliers).
+      Eigen::VectorXd y_alt;
+      bool have_alt = false;
+      // Work balance (deterministic, unlike a clock): the polish's dense
+      // factorisations (dim^3 / 3 flops each) may cost at most as much as
+      // the CG steps so far (kHessianFlopsPerVariable flops per variable
+      // each). theta1 (dimension 803) spent 9 s in 13 polishes of 10-20
+      // dense steps instead of ~1 s in the ALM.
+      if (options.kkt_newton && !kkt_off && !trivially_certified &&
+          kkt.Applicable() && infeas <= kkt_next_try &&
+          kkt_flops <=
+              kHessianFlopsPerVariable * static_cast<double>(model.num_vars()) *
+                  static_cast<double>(trust_region.cg_iterations() + 1000)) {
+        Eigen::VectorXd xk = x, yk = y;
+        x_pre_kkt = x;
+        y_pre_kkt = y;
+        const KktResult kr =
+            kkt.Solve(&xk, &yk, options.gradient_tolerance, kkt_feas_tol,
+                      options.max_kkt_iterations, deadline);
+        summary->kkt_iterations += kr.iterations;
+        {
+          const double dim = model.num_vars() + model.num_alm();
+          kkt_flops += (kr.iterations + 1) * dim * dim * dim / 3.0;
+        }
+        if (options.verbosity >= 2) {
+          LOG(INFO) << "  kkt newton: " << kr.iterations << " steps, |g| "
+                    << kr.gradient_norm << " |h| " << kr.residual_norm
+                    << (kr.converged ? " converged" : " refused");
+        }
+        if (kr.converged) {
+          kkt.LeastSquaresMultipliers(xk, y, &y_alt);
+          have_alt = true;
+          x.swap(xk);
+          y.swap(yk);
+          model.Forward(x, &obj, &residual);
+          residual -= model.b_;
+          primal = obj;
+          infeas = user_infeasibility(residual);
+          kkt_converged = true;
+        } else {
+          kkt_next_try = 0.1 * infeas;
+        }
+      }
       if (options.verbosity >= 2) {
         LOG(INFO) << "  outer " << outer << ": obj "
                   << obj * model.c_scale_ * model.sense_ << " infeas " << infeas
@@ -1617,11 +2067,39 @@ void Solver::Solve(const Options& options, const Problem& problem,
                   << " inner " << ir.iterations << " cg "
                   << trust_region.cg_iterations();
       }
-      const bool inner_converged =
-          ir.gradient_norm <= tol * 1.0001 || ir.iterations < budget;
+      // Early saddle detection: a rank too small for the SDP optimum shows
+      // as a clearly negative lambda_min(S) (1e3 times the tolerance) long
+      // before the augmented Lagrangian converges at that rank (which can
+      // take seconds on a noisy IK fit: body_all_noisy_1 sat at rank 5 with
+      // lambda_min -1.7e-3 while the infeasibility fell from 1e-7 to 2e-8).
+      // kEarlyEscapeHits such outer iterations in a row end the level.
+      if (!kkt_converged && !trivially_certified && model.num_alm() > 0 &&
+          infeas <= kEarlyEscapeInfeasibility) {
+        const Clock::time_point tc = Clock::now();
+        Certificate ce = ComputeCertificate(model, x, y, eig_options);
+        certificate_time += Seconds(tc, Clock::now());
+        double le = std::numeric_limits<double>::infinity();
+        for (double l : ce.lambda_min) le = std::min(le, l);
+        early_hits = le < -kEarlyEscapeFactor * cert_tol / model.c_scale_
+                         ? early_hits + 1
+                         : 0;
+        if (options.verbosity >= 2)
+          LOG(INFO) << "  early certificate: lambda_min "
+                    << le * model.c_scale_;
+        if (early_hits >= kEarlyEscapeHits) {
+          cert = ce;
+          level_end = true;
+          if (options.verbosity >= 2)
+            LOG(INFO) << "  outer " << outer << ": saddle, climbing early";
+          break;
+        }
+      }
+      const bool inner_converged = kkt_converged ||
+                                   ir.gradient_norm <= tol * 1.0001 ||
+                                   ir.iterations < budget;
       if (infeas <= options.feasibility_tolerance &&
           (model.num_alm() == 0 || tol <= grad_tol_level * 1.0001 ||
-           infeas <= 0.1 * options.feasibility_tolerance)) {
+           infeas <= 0.1 * options.feasibility_tolerance || kkt_converged)) {
         // Certificate.
         const Clock::time_point tc = Clock::now();
         cert = ComputeCertificate(model, x, y, eig_options);
@@ -1654,6 +2132,18 @@ void Solver::Solve(const Options& options, const Problem& problem,
           return std::fabs(primal - d) /
                  (1.0 / model.c_scale_ + std::fabs(primal) + std::fabs(d));
         };
+        if (have_alt && (lmin < -cert_tol / model.c_scale_ ||
+                         gap_of(cert.dual_bound) > options.gap_tolerance)) {
+          Certificate ca = ComputeCertificate(model, x, y_alt, eig_options);
+          double la = std::numeric_limits<double>::infinity();
+          for (double l : ca.lambda_min) la = std::min(la, l);
+          if (la >= -cert_tol / model.c_scale_ &&
+              gap_of(ca.dual_bound) <= options.gap_tolerance) {
+            lmin = la;
+            cert = ca;
+            y = y_alt;
+          }
+        }
         for (int zero_lambda = 0;
              zero_lambda < 2 && model.num_alm() > 0 &&
              (lmin < -cert_tol / model.c_scale_ ||
@@ -1703,6 +2193,19 @@ void Solver::Solve(const Options& options, const Problem& problem,
           level_end = true;  // saddle: climb the staircase
           break;
         }
+        if (kkt_converged && !std::isfinite(d)) {
+          // The polished point certifies lambda_min >= -tol but no finite
+          // bound (a block without trace bound, lambda_min at -1e-16:
+          // truss1): go back to the augmented-Lagrangian iterate and leave
+          // the rest of the solve to it.
+          x.swap(x_pre_kkt);
+          y.swap(y_pre_kkt);
+          kkt_off = true;
+          model.Forward(x, &obj, &residual);
+          residual -= model.b_;
+          primal = obj;
+          infeas = user_infeasibility(residual);
+        }
         // Certificate nearly holds: solve more accurately.
         grad_tol_level = std::max(1e-14, grad_tol_level * 0.1);
         inner_tol = grad_tol_level;
@@ -1749,10 +2252,38 @@ void Solver::Solve(const Options& options, const Problem& problem,
       if (cert.lambda_min[k] >= -cert_tol / model.c_scale_) continue;
       escape[k] = 1;
       if (!b.diagonal && b.rank < max_rank_of(k)) {
-        b.rank = std::min(max_rank_of(k), b.rank + options.rank_increment);
+        int inc = options.rank_increment;
+        if (b.n <= options.dense_eigen_max_size) {
+          // As many new columns as S_k has clearly negative eigenvalues
+          // (below -max(tol, 0.1 |lambda_min|)): one level per missing
+          // direction instead of one per column (hand_all_noisy_1: rank 5
+          // -> 7 in one level).
+          const Eigen::MatrixXd Sd = Eigen::MatrixXd(
+              SlackMatrix(model, k, y, GroupMultipliers(model, x_old, y)[k]));
+          const Eigen::VectorXd ev =
+              Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                  Sd, Eigen::EigenvaluesOnly)
+                  .eigenvalues();
+          int neg = 0;
+          for (int i = 0; i < ev.size(); ++i)
+            neg += ev(i) <
+                   -std::max(cert_tol / model.c_scale_, 0.1 * std::fabs(ev(0)));
+          if (options.verbosity >= 2)
+            LOG(INFO) << "  block " << k << ": " << neg
+                      << " negative eigenvalues, lowest "
+                      << ev.head(std::min<int>(10, ev.size())).transpose();
+          inc = std::max(inc, neg);
+        }
+        b.rank = std::min(max_rank_of(k), b.rank + inc);
         raised = true;
       } else if (b.diagonal) {
         raised = true;
+      } else if (in_place_escapes < kMaxInPlaceEscapes) {
+        // At full rank (e.g. a 4 x 4 conv(SO(3)) cut block) a negative
+        // eigenvalue means a rank-deficient Y_k at a saddle: escape inside
+        // the block, along v z^T with z Y_k's weakest column direction.
+        raised = true;
+        ++in_place_escapes;
       }
     }
     if (!raised) {
@@ -1777,11 +2308,19 @@ void Solver::Solve(const Options& options, const Problem& problem,
       Eigen::Map<RowMatrix> D(dir.data() + b.offset, b.n, b.rank);
       if (b.diagonal) {
         D.col(0) = cert.vectors[k];
+      } else if (b.rank == old_rank[k]) {
+        Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(model.Y(x, k)),
+                                              Eigen::ComputeFullV);
+        D = cert.vectors[k] * svd.matrixV().col(b.rank - 1).transpose();
       } else {
         D.col(b.rank - 1) = cert.vectors[k];
       }
     }
     Eigen::VectorXd g, res2;
+    // A large penalty makes the escape step tiny (the penalty grows like
+    // sigma alpha^4 against the alpha^2 lambda_min decrease): restart the
+    // level with the initial penalty; the multipliers carry over.
+    sigma = std::min(sigma, initial_sigma);
     const double f0 = model.Evaluate(x, y, sigma, nullptr, &res2);
     double alpha = 1.0;
     Eigen::VectorXd xt;
@@ -1790,8 +2329,14 @@ void Solver::Solve(const Options& options, const Problem& problem,
       model.Retract(&xt);
       if (model.Evaluate(xt, y, sigma, nullptr, &res2) < f0) break;
     }
+    if (options.verbosity >= 2)
+      LOG(INFO) << "  escape: alpha " << alpha << " L " << f0 << " -> "
+                << model.Evaluate(xt, y, sigma, nullptr, &res2);
     x = xt;
     grad_tol_level = options.gradient_tolerance;
+    trust_region.ResetRadius();
+    kkt_next_try = options.kkt_newton_infeasibility;
+    early_hits = 0;
   }
 
   // Results in user units.

@@ -148,6 +148,16 @@ class Solver {
     // y >= y* is dual optimal for them) and a vector multiplier for the
     // linear constraint Y_P^T u - Y_Q^T v = 0. 0 disables the detection.
     double boundary_multiplier = 10.0;
+    // Newton-KKT polish (docs/sdp_solver.md Sec. 3.2): once the relative
+    // infeasibility of an augmented-Lagrangian iterate is below
+    // kkt_newton_infeasibility, Newton's method on the KKT system of the
+    // factored problem (dense; variables + ALM constraints <= 1500, at most
+    // as much time as the rest of the solve) is tried
+    // for up to max_kkt_iterations steps; its iterate is kept only when it
+    // converges, and the threshold drops 10x after a refused attempt.
+    bool kkt_newton = true;
+    double kkt_newton_infeasibility = 1e-3;
+    int max_kkt_iterations = 30;
     // PSD blocks up to this size use the dense eigensolver for lambda_min.
     int dense_eigen_max_size = 100;
     // 0: silent; 1: one VLOG(1)-equivalent line per level; 2: per outer
@@ -191,6 +201,7 @@ class Solver {
     std::vector<LevelSummary> levels;
     int outer_iterations = 0;
     int inner_iterations = 0;
+    int kkt_iterations = 0;  // Newton-KKT steps (Sec. 3.2)
     double total_time_seconds = 0.0;
     double certificate_time_seconds = 0.0;
     int num_blocks = 0;

@@ -514,6 +514,44 @@ TEST(Solver, ExactIkFitCertifiesWithTrivialDual) {
   EXPECT_GE(sum.dual_bound, sum.primal_objective - kBoundRoundOff);
 }
 
+// Newton-KKT polish (docs/sdp_solver.md Sec. 3.2): diag(X) = 1 on the
+// manifold and X_01, X_02, X_12 fixed by ALM constraints to the Gram matrix
+// of three unit vectors in the plane, so X is the only feasible point and
+// the optimum is <C, X> in closed form. With the polish the solve must use
+// Newton steps and reach the same value and certificate as without.
+TEST(Solver, KktNewtonPolishReachesTheClosedFormOptimum) {
+  const double angle[3] = {0.0, 1.0, 2.5};
+  const double c[3][3] = {{1.0, 0.3, -0.7}, {0.3, 2.0, 0.4}, {-0.7, 0.4, 0.5}};
+  Problem p;
+  const int g = p.AddPsdBlock(3);
+  double expected = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    p.SetFixedDiagonal(g, i, 1.0);
+    for (int j = i; j < 3; ++j) {
+      p.AddObjectiveEntry(g, i, j, c[i][j]);
+      const double xij = std::cos(angle[i] - angle[j]);
+      expected += (i == j ? 1.0 : 2.0) * c[i][j] * xij;
+      if (i == j) continue;
+      const int k = p.AddConstraint(2.0 * xij);  // <A, X> = 2 X_ij
+      p.AddConstraintEntry(k, g, i, j, 1.0);
+    }
+  }
+  for (bool kkt : {false, true}) {
+    SCOPED_TRACE(kkt ? "with the polish" : "without the polish");
+    Solver::Options options;
+    options.kkt_newton = kkt;
+    Solution s;
+    const Solver::Summary sum = SolveOrDie(p, &s, options);
+    EXPECT_NEAR(sum.primal_objective, expected, kObjectiveTolerance);
+    EXPECT_NEAR(sum.dual_bound, expected, kObjectiveTolerance);
+    if (kkt) {
+      EXPECT_GT(sum.kkt_iterations, 0);
+    } else {
+      EXPECT_EQ(sum.kkt_iterations, 0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sdp
 }  // namespace ceres_ik
