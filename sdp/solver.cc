@@ -1738,6 +1738,14 @@ constexpr double kTrivialObjective = 1e-6;
 // the 266 variables of the IK hand, i.e. 25-45 flops per variable here).
 constexpr double kHessianFlopsPerVariable = 30.0;
 constexpr int kEarlyEscapeHits = 1;
+// ... and only after this many multiplier updates at the level: at outer
+// iteration 0 the multipliers are still far off (body_end_noisy_3:
+// lambda_min -4.7e-4 at infeasibility 4e-6 at a point that was optimal at
+// rank 6, and the staircase went up to rank 48).
+constexpr int kEarlyEscapeMinOuter = 2;
+// At most this many columns per staircase level from the count of negative
+// eigenvalues (Solve).
+constexpr int kMaxRankStep = 4;
 // Saddle escapes inside a block already at its maximal rank, per solve.
 constexpr int kMaxInPlaceEscapes = 10;
 
@@ -2074,6 +2082,7 @@ void Solver::Solve(const Options& options, const Problem& problem,
       // lambda_min -1.7e-3 while the infeasibility fell from 1e-7 to 2e-8).
       // kEarlyEscapeHits such outer iterations in a row end the level.
       if (!kkt_converged && !trivially_certified && model.num_alm() > 0 &&
+          outer >= kEarlyEscapeMinOuter &&
           infeas <= kEarlyEscapeInfeasibility) {
         const Clock::time_point tc = Clock::now();
         Certificate ce = ComputeCertificate(model, x, y, eig_options);
@@ -2272,7 +2281,7 @@ void Solver::Solve(const Options& options, const Problem& problem,
             LOG(INFO) << "  block " << k << ": " << neg
                       << " negative eigenvalues, lowest "
                       << ev.head(std::min<int>(10, ev.size())).transpose();
-          inc = std::max(inc, neg);
+          inc = std::max(inc, std::min(neg, kMaxRankStep));
         }
         b.rank = std::min(max_rank_of(k), b.rank + inc);
         raised = true;
