@@ -1221,7 +1221,8 @@ class KktNewtonSolver {
       : model_(model), verbosity_(verbosity) {}
 
   // Largest problem (factor variables + ALM constraints) it is used for.
-  static constexpr int kMaxDimension = 1500;
+  // (theta1, 803: 6.8 s with the polish, 1.9 s without, same machine.)
+  static constexpr int kMaxDimension = 800;
 
   bool Applicable() const {
     return model_.num_alm() > 0 &&

@@ -151,7 +151,7 @@ class Solver {
     // Newton-KKT polish (docs/sdp_solver.md Sec. 3.2): once the relative
     // infeasibility of an augmented-Lagrangian iterate is below
     // kkt_newton_infeasibility, Newton's method on the KKT system of the
-    // factored problem (dense; variables + ALM constraints <= 1500, at most
+    // factored problem (dense; variables + ALM constraints <= 800, at most
     // as much time as the rest of the solve) is tried
     // for up to max_kkt_iterations steps; its iterate is kept only when it
     // converges, and the threshold drops 10x after a refused attempt.
