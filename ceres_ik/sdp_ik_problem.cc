@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/rounding.h"
 #include "ceres_ik/synthetic.h"
@@ -19,6 +20,39 @@ using Clock = std::chrono::steady_clock;
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start)
       .count();
+}
+
+// `best` with the angles of one joint redrawn uniformly within their limits:
+// the `level`-th (mod 3) nearest joint with DOFs above the worst-fitted
+// observed joint. A start one joint away from the best pose reaches basins a
+// small perturbation cannot: on CMU frames a left wrist twisted by -140 deg
+// and compensated by the hand (0.32 mm) was one such redraw from the exact
+// fit (docs/sdp_ik.md Sec. 5). False if no observed joint has one.
+bool RedrawJointNearWorstFit(const Skeleton& skeleton,
+                             const Observations& observations, const Pose& best,
+                             int level, Random* random, Pose* start) {
+  const std::vector<Eigen::Vector3d> x = JointPositions(skeleton, best);
+  int worst = -1;
+  double worst_error = -1.0;
+  for (const JointObservation& o : observations.joints) {
+    const double e = o.weight * (x[o.joint] - o.position).squaredNorm();
+    if (e > worst_error && !skeleton.moving_ancestors(o.joint).empty()) {
+      worst_error = e;
+      worst = o.joint;
+    }
+  }
+  if (worst < 0) return false;
+  const std::vector<int>& ancestors = skeleton.moving_ancestors(worst);
+  const int up = level % std::min<int>(3, ancestors.size());
+  const int joint = ancestors[ancestors.size() - 1 - up];
+  *start = best;
+  for (int d = 0; d < skeleton.num_dofs(); ++d) {
+    const DofInfo& info = skeleton.dof(d);
+    if (info.joint == joint) {
+      start->angles[d] = random->Uniform(info.lower, info.upper);
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -252,16 +286,20 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                                   : options_.fallback_random_starts;
   if (refine && !summary->certified && fallback_starts > 0) {
     stage = Clock::now();
-    // Alternately a uniform random pose and the best pose so far perturbed
-    // (the rounding is often near a good basin), stopping as soon as the
-    // certificate holds. (Starts from random 3-D projections of the SDP
-    // factor did no better on noisy body-all poses: 35 vs 38 of 40 within
-    // 0.1 mm of the best of 20 local starts.)
+    // Three kinds of start in turn, stopping as soon as the certificate
+    // holds: the best pose so far with one joint near its worst-fitted
+    // observation redrawn (RedrawJointNearWorstFit), the best pose so far
+    // with every angle perturbed (the rounding is often near a good basin),
+    // and a uniform random pose.
     for (int k = 0; k < fallback_starts && !summary->certified; ++k) {
       Candidate candidate;
       candidate.method = RoundingMethod::kRandomStart;
-      Pose start = RandomStart(*skeleton_, observations, &random);
-      if (k % 2 == 1 && !rounded.empty()) {
+      const int kind = rounded.empty() ? 2 : k % 3;
+      Pose start;
+      if (kind == 0 && RedrawJointNearWorstFit(*skeleton_, observations, best,
+                                               k / 3, &random, &start)) {
+        start.world_t_root = relaxation_.OptimalRootTranslation(start);
+      } else if (kind == 1) {
         start = best;
         for (int d = 0; d < skeleton_->num_dofs(); ++d) {
           const DofInfo& info = skeleton_->dof(d);
@@ -272,6 +310,8 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                                              random.Normal()));
         }
         start.world_t_root = relaxation_.OptimalRootTranslation(start);
+      } else {
+        start = RandomStart(*skeleton_, observations, &random);
       }
       summary->candidates.push_back(candidate);
       summary->candidates.back().rounded_cost_mm =

@@ -66,9 +66,11 @@ class SdpIkProblem {
     int max_refinement_iterations = 100;  // > 0.
     // When the certificate fails (relaxation not tight, or a rounding that
     // refines into a local minimum), also refine up to this many seeded
-    // starts, alternately uniform within the limits and the best pose so far
-    // with every angle perturbed by N(0, fallback_perturbation_rad), keeping
-    // the best and stopping once the certificate holds. 0 disables.
+    // starts, in turn: the best pose so far with one joint near the
+    // worst-fitted observation redrawn within its limits, the best pose so
+    // far with every angle perturbed by N(0, fallback_perturbation_rad), and
+    // a uniform random pose; keeping the best and stopping once the
+    // certificate holds. 0 disables.
     int fallback_random_starts = 20;
     double fallback_perturbation_rad = 0.3;
     uint64_t seed = 1;
