@@ -463,12 +463,17 @@ class Model {
   std::vector<int> trace_cons_;
   std::vector<double> trace_weight_;
   std::vector<int> block_m_;  // constraints touching each block
-  // Fallback direction (eq. 9): d minimising ||sum_i d_i A_i - I||_F, with
-  // mu_k = lambda_min(D_k) per block and b^T d. Empty when not computed.
-  Eigen::VectorXd ls_d_;
-  std::vector<double> ls_mu_;
-  double ls_rhs_ = 0.0;
-  void BuildLeastSquaresDirection();
+  // Fallback directions (eq. 9): (d, alpha) minimising
+  // ||sum_i d_i A_i + alpha C - I||_F (alpha = 0 for the first, free for the
+  // second, eq. 9c), with mu_k = lambda_min(D_k) per block and b^T d.
+  struct LsDirection {
+    Eigen::VectorXd d;
+    double alpha = 0.0;
+    std::vector<double> mu;
+    double rhs = 0.0;
+  };
+  std::vector<LsDirection> ls_dirs_;
+  void BuildLeastSquaresDirection(bool with_objective);
   void DetectIdentityRuns(const Problem& problem);
   bool IsBoundaryConstraint(
       const std::map<std::tuple<int, int, int>, double>& merged,
@@ -808,7 +813,8 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
     if (covered == blk.n) trace_bound_[k] = fixed;
     trace_bound_[k] = std::min(trace_bound_[k], problem.trace_bound(k));
   }
-  BuildLeastSquaresDirection();
+  BuildLeastSquaresDirection(false);
+  BuildLeastSquaresDirection(true);
   return true;
 }
 
@@ -902,50 +908,74 @@ double Model::InferTraceBound(int k) const {
   return (rhs + 1e-10 * (1.0 + rhs_abs)) / mu;
 }
 
-void Model::BuildLeastSquaresDirection() {
+// Eq. (9): d minimising ||sum_i d_i A_i - I||_F over all blocks (an m x m
+// Gram system). With `with_objective` the objective is a further column:
+// (d, alpha) minimising ||sum_i d_i A_i + alpha C - I||_F (eq. 9c). Then
+// S + t D = (1 + t alpha) C - sum_i (y - t d)_i A_i, so when it is PSD and
+// 1 + t alpha > 0, (y - t d) / (1 + t alpha) is dual feasible. This covers
+// blocks that no combination of constraints alone makes positive definite,
+// e.g. truss*, where the trace of the bar blocks is tied to the objective
+// variable: sum_k tr(X_k) = 2 x + 1 with the objective min x.
+void Model::BuildLeastSquaresDirection(bool with_objective) {
   const int m = num_alm();
   if (m == 0 || m > kMaxLeastSquaresConstraints) return;
   for (const Block& b : blocks_) {
     if (!b.groups.empty() || b.n > kMaxLeastSquaresBlock) return;
   }
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m, m);
-  Eigen::VectorXd t = Eigen::VectorXd::Zero(m);
+  const int nc = m + (with_objective ? 1 : 0);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nc, nc);
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(nc);
   for (const Block& b : blocks_) {
     for (size_t p = 0; p + 1 < b.pstart.size(); ++p) {
-      const double w = b.prow[p] == b.pcol[p] ? 1.0 : 2.0;
+      const bool diag = b.prow[p] == b.pcol[p];
+      const double w = diag ? 1.0 : 2.0;
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
-        if (b.prow[p] == b.pcol[p]) t(b.cidx[q]) += b.cval[q];
+        if (diag) t(b.cidx[q]) += b.cval[q];
         for (int q2 = b.pstart[p]; q2 < b.pstart[p + 1]; ++q2) {
           G(b.cidx[q], b.cidx[q2]) += w * b.cval[q] * b.cval[q2];
         }
+        if (with_objective) {
+          G(b.cidx[q], m) += w * b.cval[q] * b.pc[p];
+          G(m, b.cidx[q]) += w * b.cval[q] * b.pc[p];
+        }
+      }
+      if (with_objective) {
+        G(m, m) += w * b.pc[p] * b.pc[p];
+        if (diag) t(m) += b.pc[p];
       }
     }
   }
   G.diagonal().array() += 1e-12 * std::max(1.0, G.diagonal().maxCoeff());
-  ls_d_ = G.ldlt().solve(t);
-  if (!ls_d_.allFinite()) {
-    ls_d_.resize(0);
-    return;
-  }
-  ls_rhs_ = b_.dot(ls_d_);
-  ls_mu_.clear();
+  const Eigen::VectorXd sol = G.ldlt().solve(t);
+  if (!sol.allFinite()) return;
+  LsDirection dir;
+  dir.d = sol.head(m);
+  dir.alpha = with_objective ? sol(m) : 0.0;
+  dir.rhs = b_.dot(dir.d);
   for (const Block& b : blocks_) {
     Eigen::MatrixXd D = Eigen::MatrixXd::Zero(b.n, b.n);
     for (size_t p = 0; p + 1 < b.pstart.size(); ++p) {
-      double v = 0.0;
+      double v = dir.alpha * b.pc[p];
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q)
-        v += ls_d_(b.cidx[q]) * b.cval[q];
+        v += dir.d(b.cidx[q]) * b.cval[q];
       D(b.prow[p], b.pcol[p]) = v;
       D(b.pcol[p], b.prow[p]) = v;
     }
+    double mu;
     if (b.diagonal) {
-      ls_mu_.push_back(D.diagonal().minCoeff());
+      mu = D.diagonal().minCoeff();
     } else {
-      ls_mu_.push_back(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
-                           D, Eigen::EigenvaluesOnly)
-                           .eigenvalues()(0));
+      mu = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+               D, Eigen::EigenvaluesOnly)
+               .eigenvalues()(0);
     }
+    // Round-off margin of the dense eigenvalue (the bound must stay valid).
+    double dmax = 0.0;
+    for (int i = 0; i < b.n; ++i)
+      dmax = std::max(dmax, D.row(i).cwiseAbs().sum());
+    dir.mu.push_back(mu - 1e-13 * std::max(1.0, dmax) * b.n);
   }
+  ls_dirs_.push_back(std::move(dir));
 }
 
 // Riemannian L-BFGS (Armijo backtracking, transport by projection).
@@ -1703,24 +1733,29 @@ Certificate ComputeCertificate(const Model& model, const Eigen::VectorXd& x,
       cert.trace_bound = tsum;
     }
   }
-  if (!bounded && model.ls_d_.size() > 0) {
-    // y' = y - t d makes every S_k + t D_k PSD when
-    // lambda_min(S_k) + t mu_k >= 0 for all k (eq. 9).
-    double t_lo = 0.0, t_hi = std::numeric_limits<double>::infinity();
-    bool ok = true;
-    for (int k = 0; k < K; ++k) {
-      const double l = cert.lambda_min[k], mu = model.ls_mu_[k];
-      if (mu > 0.0) {
-        t_lo = std::max(t_lo, -l / mu);
-      } else if (mu < 0.0) {
-        t_hi = std::min(t_hi, l / -mu);
-      } else if (l < 0.0) {
-        ok = false;
+  if (!bounded) {
+    // y' = (y - t d) / (1 + t alpha) is dual feasible when
+    // lambda_min(S_k) + t mu_k >= 0 for all k (eq. 9, 9c).
+    for (const Model::LsDirection& dir : model.ls_dirs_) {
+      double t_lo = 0.0, t_hi = std::numeric_limits<double>::infinity();
+      bool ok = true;
+      for (int k = 0; k < K; ++k) {
+        const double l = cert.lambda_min[k], mu = dir.mu[k];
+        if (mu > 0.0) {
+          t_lo = std::max(t_lo, -l / mu);
+        } else if (mu < 0.0) {
+          t_hi = std::min(t_hi, l / -mu);
+        } else if (l < 0.0) {
+          ok = false;
+        }
       }
-    }
-    if (ok && t_lo <= t_hi) {
-      cert.dual_bound = cert.dual_value - t_lo * model.ls_rhs_;
-      cert.trace_bound = model.ls_rhs_;
+      const double scale = 1.0 + t_lo * dir.alpha;
+      if (!ok || t_lo > t_hi || !(scale > 0.0)) continue;
+      const double bound = (cert.dual_value - t_lo * dir.rhs) / scale;
+      if (!std::isfinite(cert.dual_bound) || bound > cert.dual_bound) {
+        cert.dual_bound = bound;
+        cert.trace_bound = dir.rhs;
+      }
     }
   }
   return cert;

@@ -29,6 +29,8 @@ DEFINE_bool(full_report, false, "Print Summary::FullReport().");
 DEFINE_double(initial_penalty, 0.0,
               "Solver::Options::initial_penalty (0: automatic).");
 DEFINE_double(penalty_growth, 4.0, "Solver::Options::penalty_growth.");
+DEFINE_double(boundary_multiplier, -1.0,
+              "Solver::Options::boundary_multiplier (< 0: default).");
 
 namespace {
 
@@ -78,6 +80,8 @@ int main(int argc, char** argv) {
   options.max_time_seconds = FLAGS_max_time_seconds;
   options.initial_rank = FLAGS_initial_rank;
   options.max_rank = FLAGS_max_rank;
+  if (FLAGS_boundary_multiplier >= 0.0)
+    options.boundary_multiplier = FLAGS_boundary_multiplier;
   options.seed = static_cast<unsigned int>(FLAGS_seed);
   options.verbosity = FLAGS_verbosity;
   options.initial_penalty = FLAGS_initial_penalty;

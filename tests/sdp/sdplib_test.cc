@@ -100,12 +100,6 @@ bool HaveCsdp() { return std::system("command -v csdp > /dev/null 2>&1") == 0; }
 // CERES_IK_RUN_KNOWN_FAILING=1 to run them anyway.
 const std::map<std::string, std::string>& KnownFailing() {
   static const std::map<std::string, std::string> known = {
-      {"truss3",
-       "no finite dual bound: lambda_min(S) ~ -1e-7, no trace "
-       "direction"},
-      {"truss4",
-       "no finite dual bound: lambda_min(S) ~ -1e-7, no trace "
-       "direction"},
       {"gpp100", "multiplier of <J, X> = 0 not recoverable; gap 3e-5"},
       {"hinf1", "augmented Lagrangian stalls at 3.5e-5"},
       {"hinf2", "augmented Lagrangian stalls at 2.1e-4"},
