@@ -160,6 +160,11 @@ struct Block {
   std::vector<Group> groups;
   std::vector<int> row_group;  // -1 = free row
   int offset = 0;              // into the flat variable vector
+  // A unit vector a with a^T Y = 0 kept by the manifold (empty: none), from
+  // a constraint <s a a^T, X> = 0 (gpp*: <J, X> = 0); only on blocks whose
+  // row groups are single rows (spheres). LinearNormal() gives the joint
+  // normal-space coefficients.
+  Eigen::VectorXd lin;
 };
 
 // Row groups up to this size use stack-allocated scratch matrices.
@@ -329,6 +334,13 @@ class Model {
       const Block& b = blocks_[k];
       const auto Yk = Y(x, static_cast<int>(k));
       const auto Gk = Y(g, static_cast<int>(k));
+      if (b.lin.size() > 0) {
+        Eigen::VectorXd alpha, beta;
+        LinearNormal(b, Yk, Gk, &alpha, &beta);
+        for (const Group& gr : b.groups)
+          (*m)[k].push_back(Eigen::MatrixXd::Constant(1, 1, alpha(gr.start)));
+        continue;
+      }
       for (const Group& gr : b.groups) {
         if (gr.trace) {
           (*m)[k].push_back(Eigen::MatrixXd::Constant(
@@ -384,9 +396,16 @@ class Model {
   void Project(const Eigen::VectorXd& x, Eigen::VectorXd* v) const {
     for (size_t k = 0; k < blocks_.size(); ++k) {
       const Block& b = blocks_[k];
-      if (b.groups.empty()) continue;
+      if (b.groups.empty() && b.lin.size() == 0) continue;
       const auto Yk = Y(x, static_cast<int>(k));
       Eigen::Map<RowMatrix> Vk(v->data() + b.offset, b.n, b.rank);
+      if (b.lin.size() > 0) {
+        Eigen::VectorXd alpha, beta;
+        LinearNormal(b, Yk, Vk, &alpha, &beta);
+        Vk -= alpha.asDiagonal() * Yk;
+        Vk -= b.lin * beta.transpose();
+        continue;
+      }
       for (const Group& g : b.groups) {
         if (g.trace) {
           Vk -= (Vk.cwiseProduct(Yk).sum() / g.scale) * Yk;
@@ -412,10 +431,63 @@ class Model {
     }
   }
 
+  // Normal-space coefficients of V at Y for a block with b.lin = a and
+  // single-row sphere groups (rows i in R, ||Y_i||^2 = t_i): V = P(V) +
+  // diag(alpha) Y + a beta^T with alpha_i = 0 off R. From the tangency
+  // conditions <P(V)_i, Y_i> = 0 and a^T P(V) = 0:
+  //   (I - sum_R a_i^2 Y_i^T Y_i / t_i) beta = (a^T V - sum_R c_i a_i Y_i)^T,
+  //   alpha_i = c_i - a_i <beta, Y_i> / t_i,  c_i = <V_i, Y_i> / t_i
+  // (|a| = 1).
+  // An r x r system per call. alpha_i is also the sphere row's multiplier
+  // (Weingarten term, eq. 5, and Lambda of eq. 6).
+  template <typename YMat, typename VMat>
+  void LinearNormal(const Block& b, const YMat& Yk, const VMat& Vk,
+                    Eigen::VectorXd* alpha, Eigen::VectorXd* beta) const {
+    const int r = b.rank;
+    alpha->setZero(b.n);
+    Eigen::MatrixXd M = Eigen::MatrixXd::Identity(r, r);
+    Eigen::VectorXd rhs = (b.lin.transpose() * Vk).transpose();
+    for (const Group& g : b.groups) {
+      const int i = g.start;
+      const double ai = b.lin(i);
+      const double ci = Vk.row(i).dot(Yk.row(i)) / g.scale;
+      (*alpha)(i) = ci;
+      if (ai == 0.0) continue;
+      rhs -= (ci * ai) * Yk.row(i).transpose();
+      M.noalias() -= (ai * ai / g.scale) * Yk.row(i).transpose() * Yk.row(i);
+    }
+    *beta = M.ldlt().solve(rhs);
+    if (!beta->allFinite()) beta->setZero(r);
+    for (const Group& g : b.groups) {
+      const int i = g.start;
+      (*alpha)(i) -= b.lin(i) * Yk.row(i).dot(*beta) / g.scale;
+    }
+  }
+
   // Maps a point of the ambient space back onto the manifold.
   void Retract(Eigen::VectorXd* x) const {
     for (size_t k = 0; k < blocks_.size(); ++k) {
       const Block& b = blocks_[k];
+      if (b.lin.size() > 0) {
+        // Alternating projections onto a^T Y = 0 and the spheres (a few
+        // sweeps near the manifold; the sphere rows are exact at exit).
+        auto Yk = Y(*x, static_cast<int>(k));
+        for (int sweep = 0; sweep < 100; ++sweep) {
+          const Eigen::RowVectorXd c = b.lin.transpose() * Yk;
+          if (sweep > 0 && c.norm() <= 1e-15 * std::sqrt(double(b.n))) break;
+          Yk -= b.lin * c;
+          for (const Group& g : b.groups) {
+            const double nrm = Yk.row(g.start).norm();
+            if (nrm > 0.0) {
+              Yk.row(g.start) *= std::sqrt(g.scale) / nrm;
+            } else {
+              Yk.row(g.start).setZero();
+              Yk(g.start, 0) = std::sqrt(g.scale);
+            }
+          }
+        }
+        continue;
+      }
       if (b.groups.empty()) continue;
       auto Yk = Y(*x, static_cast<int>(k));
       for (const Group& g : b.groups) {
@@ -478,8 +550,12 @@ class Model {
   bool IsBoundaryConstraint(
       const std::map<std::tuple<int, int, int>, double>& merged,
       double rhs) const;
-  // Per ALM constraint: a boundary constraint (IsBoundaryConstraint).
+  // Per ALM constraint: a boundary constraint (IsBoundaryConstraint, or
+  // semidefinite_: rhs 0 and A semidefinite, SemidefiniteSign).
   std::vector<char> boundary_;
+  std::vector<char> semidefinite_;
+  void SetLinearConstraint(
+      const std::map<std::tuple<int, int, int>, double>& merged);
   int num_boundary_ = 0;
   // Upper bound on trace(X_k) per block (+inf: none): the caller's
   // Problem::SetTraceBound, the trace fixed by row groups covering the whole
@@ -544,6 +620,91 @@ bool Model::IsBoundaryConstraint(
   const double nuclear =
       Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues().sum();
   return rhs >= 2.0 * P.scale * nuclear * (1.0 - 1e-9);
+}
+
+// +1 if A (merged triplets, all blocks) is PSD, -1 if NSD, 0 otherwise or
+// when too large to check densely. A constraint <A, X> = 0 with a
+// semidefinite A (gpp*: <J, X> = 0, i.e. Y^T e = 0) forces A X = 0: like a
+// hinge axis its gradient vanishes on the feasible set, and any multiplier
+// beyond the optimal one in the direction that adds a PSD term to S is dual
+// optimal (docs/sdp_solver.md Sec. 3.1).
+int SemidefiniteSign(
+    const std::map<std::tuple<int, int, int>, double>& merged) {
+  if (merged.empty()) return 0;
+  // Rows touched per block, and the sign of the diagonal.
+  std::map<int, std::map<int, int>> rows;  // block -> row -> local index
+  std::map<std::pair<int, int>, double> diag;
+  int sign = 0;
+  for (const auto& kv : merged) {
+    const int k = std::get<0>(kv.first), r = std::get<1>(kv.first),
+              c = std::get<2>(kv.first);
+    if (r == c && kv.second != 0.0) {
+      const int s = kv.second > 0.0 ? 1 : -1;
+      if (sign != 0 && s != sign) return 0;
+      sign = s;
+      diag[{k, r}] = kv.second;
+    }
+    rows[k].emplace(r, 0);
+    rows[k].emplace(c, 0);
+  }
+  if (sign == 0) return 0;
+  for (const auto& kv : merged) {
+    const int k = std::get<0>(kv.first), r = std::get<1>(kv.first),
+              c = std::get<2>(kv.first);
+    // An off-diagonal entry next to a zero diagonal: indefinite.
+    if (r != c && kv.second != 0.0 &&
+        (!diag.count({k, r}) || !diag.count({k, c})))
+      return 0;
+  }
+  for (auto& kr : rows) {
+    const int nk = static_cast<int>(kr.second.size());
+    if (nk > kMaxLeastSquaresBlock) return 0;
+    int idx = 0;
+    for (auto& rv : kr.second) rv.second = idx++;
+    if (nk == 1) continue;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nk, nk);
+    for (const auto& kv : merged) {
+      if (std::get<0>(kv.first) != kr.first) continue;
+      const int a = kr.second.at(std::get<1>(kv.first));
+      const int b = kr.second.at(std::get<2>(kv.first));
+      A(a, b) = A(b, a) = sign * kv.second;
+    }
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                   A, Eigen::EigenvaluesOnly)
+                                   .eigenvalues();
+    if (ev(0) < -1e-12 * std::max(1.0, ev(nk - 1)) * nk) return 0;
+  }
+  return sign;
+}
+
+// A semidefinite <A, X> = 0 on one PSD block with rank-one A = s a a^T
+// means a^T Y = 0: linear in Y, so the manifold keeps it exactly (Block::lin)
+// when the block's other manifold rows are single-row spheres (gpp*:
+// diag(X) = 1, <J, X> = 0). The constraint stays in the augmented
+// Lagrangian for its multiplier (its residual is then ~1e-16).
+void Model::SetLinearConstraint(
+    const std::map<std::tuple<int, int, int>, double>& merged) {
+  const int k = std::get<0>(merged.begin()->first);
+  Block& blk = blocks_[k];
+  if (blk.diagonal || blk.lin.size() > 0 || blk.n > kMaxLeastSquaresBlock)
+    return;
+  for (const Group& g : blk.groups)
+    if (g.trace || g.size != 1) return;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(blk.n, blk.n);
+  for (const auto& kv : merged) {
+    if (std::get<0>(kv.first) != k) return;
+    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
+    A(r, c) = A(c, r) = kv.second;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::VectorXd& ev = es.eigenvalues();
+  // The eigenvalue of largest magnitude, the others ~0.
+  const int top = std::fabs(ev(0)) > std::fabs(ev(blk.n - 1)) ? 0 : blk.n - 1;
+  const double big = std::fabs(ev(top));
+  if (!(big > 0.0)) return;
+  for (int i = 0; i < blk.n; ++i)
+    if (i != top && std::fabs(ev(i)) > 1e-12 * big * blk.n) return;
+  blk.lin = es.eigenvectors().col(top).normalized();
 }
 
 void Model::DetectIdentityRuns(const Problem& problem) {
@@ -722,7 +883,15 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
       const bool offd = std::get<1>(kv.first) != std::get<2>(kv.first);
       nrm2 += (offd ? 2.0 : 1.0) * kv.second * kv.second;
     }
-    const double a = nrm2 > 0.0 ? std::sqrt(nrm2) : 1.0;
+    double a = nrm2 > 0.0 ? std::sqrt(nrm2) : 1.0;
+    // <A, X> = 0 with A semidefinite (SemidefiniteSign): a boundary
+    // constraint; stored with A NSD (a < 0 flips a PSD A) so that, as for
+    // IsBoundaryConstraint, h = <A, X> <= 0 on every factor.
+    const int sd_sign =
+        boundary && problem.rhs(i) == 0.0 ? SemidefiniteSign(merged) : 0;
+    if (sd_sign > 0) a = -a;
+    semidefinite_.push_back(sd_sign != 0);
+    if (sd_sign != 0) SetLinearConstraint(merged);
     user_to_alm[i] = static_cast<int>(alm_user_.size());
     alm_user_.push_back(i);
     alm_scale_.push_back(a);
@@ -771,8 +940,9 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
       vmax = std::max(vmax, v);
     }
     for (int k = 0; k < K; ++k) block_m_[k] += touched[k];
-    boundary_.push_back(boundary &&
-                        IsBoundaryConstraint(merged, problem.rhs(i)));
+    boundary_.push_back(
+        boundary &&
+        (semidefinite_[j] || IsBoundaryConstraint(merged, problem.rhs(i))));
     if (diag_positive) {
       trace_cons_.push_back(j);
       trace_weight_.push_back(1.0 / vmax);
@@ -1574,6 +1744,90 @@ class KktNewtonSolver {
   int verbosity_ = 0;
   double reg_ = 1e-10;
 };
+// Riemannian Newton steps on the augmented Lagrangian judged by the gradient
+// norm alone, for when the inner solver stops at the round-off floor of f:
+// a trust region or line search compares values of f, and with a dense C
+// (gpp100: ~5000 terms, f noise ~1e-12 scaled) a decrease g^2 / L is below
+// that noise once |grad| ~ 1e-6, far from the 1e-9 the certificate needs.
+// The gradient itself is accurate to ~1e-15, so: eta from CG on
+// Hess eta = -grad (stopped at negative curvature or a relative residual of
+// 1e-2), x <- R(x + t eta) with t halved until the gradient norm falls.
+// Returns the final gradient norm (tangent).
+double PolishByGradient(const Model& model, Eigen::VectorXd* x,
+                        const Eigen::VectorXd& y, double sigma,
+                        double tolerance, int max_steps,
+                        Clock::time_point deadline) {
+  const int nv = model.num_vars();
+  Eigen::VectorXd ge(nv), g(nv), residual, lin, w, eta(nv), r(nv), p(nv),
+      hp(nv), xt(nv), ge_t(nv), g_t(nv), res_t;
+  double f = model.Evaluate(*x, y, sigma, &ge, &residual);
+  g = ge;
+  model.Project(*x, &g);
+  double gn = g.norm();
+  std::vector<std::vector<double>> coef;
+  std::vector<std::vector<Eigen::MatrixXd>> wein;
+  for (int step = 0; step < max_steps && gn > tolerance; ++step) {
+    if (Clock::now() > deadline) break;
+    const Eigen::VectorXd lambda = y - sigma * residual;
+    model.Coefficients(lambda, &coef);
+    model.Weingarten(*x, ge, &wein);
+    auto hess = [&](const Eigen::VectorXd& u, Eigen::VectorXd* out) {
+      out->setZero(nv);
+      model.ApplyCoefficients(coef, u, out);
+      if (model.num_alm() > 0 && sigma > 0.0) {
+        model.LinearizedA(*x, u, &lin);
+        w = sigma * lin;
+        model.ApplyConstraints(*x, w, out);
+      }
+      model.ApplyWeingarten(wein, u, out);
+      model.Project(*x, out);
+    };
+    eta.setZero();
+    r = g;
+    p = -r;
+    double rr = r.squaredNorm();
+    const int max_cg = std::min(nv, 1000);
+    for (int cg = 0; cg < max_cg; ++cg) {
+      hess(p, &hp);
+      const double kappa = p.dot(hp);
+      if (!(kappa > 0.0)) {
+        if (cg == 0) eta = -g;
+        break;
+      }
+      const double a = rr / kappa;
+      eta += a * p;
+      r += a * hp;
+      const double rr_new = r.squaredNorm();
+      if (std::sqrt(rr_new) <= 1e-2 * gn) break;
+      p = -r + (rr_new / rr) * p;
+      rr = rr_new;
+    }
+    bool accepted = false;
+    for (double t = 1.0; t > 1e-3; t *= 0.5) {
+      xt = *x + t * eta;
+      model.Retract(&xt);
+      const double f_t = model.Evaluate(xt, y, sigma, &ge_t, &res_t);
+      g_t = ge_t;
+      model.Project(xt, &g_t);
+      const double gn_t = g_t.norm();
+      // f must not rise beyond its noise: a smaller gradient alone could
+      // lead to another (non-minimal) stationary point.
+      if (std::isfinite(gn_t) && gn_t < (1.0 - 0.1 * t) * gn &&
+          f_t <= f + 1e-10 * (1.0 + std::fabs(f))) {
+        f = f_t;
+        x->swap(xt);
+        ge.swap(ge_t);
+        g.swap(g_t);
+        residual.swap(res_t);
+        gn = gn_t;
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) break;
+  }
+  return gn;
+}
 
 struct Certificate {
   std::vector<double> lambda_min;  // per block, scaled units
@@ -1596,6 +1850,14 @@ std::vector<std::vector<Eigen::MatrixXd>> GroupMultipliers(
     const Block& b = model.blocks_[k];
     const auto Yk = model.Y(x, static_cast<int>(k));
     Eigen::Map<const RowMatrix> Hk(h.data() + b.offset, b.n, b.rank);
+    if (b.lin.size() > 0) {
+      // Sphere rows with a^T Y = 0: the joint normal coefficients.
+      Eigen::VectorXd alpha, beta;
+      model.LinearNormal(b, Yk, Hk, &alpha, &beta);
+      for (const Group& g : b.groups)
+        out[k].push_back(Eigen::MatrixXd::Constant(1, 1, alpha(g.start)));
+      continue;
+    }
     for (const Group& g : b.groups) {
       if (g.trace) {
         out[k].push_back(Eigen::MatrixXd::Constant(
@@ -2051,13 +2313,25 @@ void Solver::Solve(const Options& options, const Problem& problem,
       residual -= model.b_;
       primal = obj;
       infeas = user_infeasibility(residual);
-      y -= sigma * residual;
       // Not while the objective is ~0 and C >= 0: the trivial dual
       // certifies there without accurate multipliers, and the polished point
       // (elsewhere on the large optimal face of an exact IK fit) rounded
       // worse in the CMU sequence test (0.09 mm instead of an exact fit).
       const bool trivially_certified =
           c_is_psd && std::fabs(obj) * model.c_scale_ <= kTrivialObjective;
+      // The inner solver stopped short of tol without using its budget
+      // (at the round-off floor of f) at a nearly feasible point: polish
+      // by the gradient (PolishByGradient; same exception as above).
+      double grad_norm = ir.gradient_norm;
+      if (grad_norm > tol && ir.iterations < budget &&
+          infeas <= options.feasibility_tolerance && !trivially_certified) {
+        grad_norm = PolishByGradient(model, &x, y, sigma, tol, 20, deadline);
+        model.Forward(x, &obj, &residual);
+        residual -= model.b_;
+        primal = obj;
+        infeas = user_infeasibility(residual);
+      }
+      y -= sigma * residual;
       // Newton-KKT polish (Sec. 3.2) once the augmented Lagrangian is close.
       bool kkt_converged = false;
       // Second multiplier candidate for the certificate after a converged
@@ -2108,8 +2382,8 @@ void Solver::Solve(const Options& options, const Problem& problem,
         LOG(INFO) << "  outer " << outer << ": obj "
                   << obj * model.c_scale_ * model.sense_ << " infeas " << infeas
                   << " sigma " << sigma << " |grad| " << ir.gradient_norm
-                  << " inner " << ir.iterations << " cg "
-                  << trust_region.cg_iterations();
+                  << " polished " << grad_norm << " inner " << ir.iterations
+                  << " cg " << trust_region.cg_iterations();
       }
       // Early saddle detection: a rank too small for the SDP optimum shows
       // as a clearly negative lambda_min(S) (1e3 times the tolerance) long
@@ -2139,9 +2413,8 @@ void Solver::Solve(const Options& options, const Problem& problem,
           break;
         }
       }
-      const bool inner_converged = kkt_converged ||
-                                   ir.gradient_norm <= tol * 1.0001 ||
-                                   ir.iterations < budget;
+      const bool inner_converged =
+          kkt_converged || grad_norm <= tol * 1.0001 || ir.iterations < budget;
       if (infeas <= options.feasibility_tolerance &&
           (model.num_alm() == 0 || tol <= grad_tol_level * 1.0001 ||
            infeas <= 0.1 * options.feasibility_tolerance || kkt_converged)) {
@@ -2234,7 +2507,12 @@ void Solver::Solve(const Options& options, const Problem& problem,
             break;
           }
         }
-        if (lmin < -cert_tol / model.c_scale_ && inner_converged) {
+        // A point solved only to the loose tolerance (the certificate is
+        // tried early when infeas <= 0.1 feasibility_tolerance, e.g. when
+        // the manifold keeps every constraint exactly: gpp*) is not taken
+        // for a saddle: solve it to the level's tolerance first.
+        const bool tight = tol <= grad_tol_level * 1.0001;
+        if (lmin < -cert_tol / model.c_scale_ && inner_converged && tight) {
           level_end = true;  // saddle: climb the staircase
           break;
         }
@@ -2252,7 +2530,7 @@ void Solver::Solve(const Options& options, const Problem& problem,
           infeas = user_infeasibility(residual);
         }
         // Certificate nearly holds: solve more accurately.
-        grad_tol_level = std::max(1e-14, grad_tol_level * 0.1);
+        if (tight) grad_tol_level = std::max(1e-14, grad_tol_level * 0.1);
         inner_tol = grad_tol_level;
       }
       if (infeas > 0.25 * prev_infeas)
