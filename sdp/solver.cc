@@ -165,6 +165,9 @@ struct Block {
   // row groups are single rows (spheres). LinearNormal() gives the joint
   // normal-space coefficients.
   Eigen::VectorXd lin;
+  // Diagonal blocks: x_j = var_scale[j] * x'_j, the solver works with x'
+  // (empty: all 1). See Model::ScaleLpColumns.
+  std::vector<double> var_scale;
 };
 
 // Row groups up to this size use stack-allocated scratch matrices.
@@ -554,6 +557,7 @@ class Model {
   // semidefinite_: rhs 0 and A semidefinite, SemidefiniteSign).
   std::vector<char> boundary_;
   std::vector<char> semidefinite_;
+  void ScaleLpColumns(Block* blk);
   void SetLinearConstraint(
       const std::map<std::tuple<int, int, int>, double>& merged);
   int num_boundary_ = 0;
@@ -705,6 +709,33 @@ void Model::SetLinearConstraint(
   for (int i = 0; i < blk.n; ++i)
     if (i != top && std::fabs(ev(i)) > 1e-12 * big * blk.n) return;
   blk.lin = es.eigenvectors().col(top).normalized();
+}
+
+// LP variables whose constraint column is far from unit norm after the row
+// scaling (arch0: a slack with coefficient 1 in a row whose PSD entries
+// reach 4900, i.e. 2e-4 scaled) are rescaled, x_j = s_j x'_j with s_j =
+// 1 / ||column j||, so that the squared-slack factor v'_j = sqrt(x'_j) is
+// O(1) like the PSD factors. Columns with norms in [0.1, 10] are left alone.
+void Model::ScaleLpColumns(Block* blk) {
+  if (!blk->diagonal) return;
+  const int np = static_cast<int>(blk->prow.size());
+  std::vector<double> s(blk->n, 1.0);
+  bool any = false;
+  for (int p = 0; p < np; ++p) {
+    double n2 = 0.0;
+    for (int q = blk->pstart[p]; q < blk->pstart[p + 1]; ++q)
+      n2 += blk->cval[q] * blk->cval[q];
+    if (!(n2 > 0.0)) continue;
+    const double nrm = std::sqrt(n2);
+    if (nrm >= 0.1 && nrm <= 10.0) continue;
+    const double sj = 1.0 / nrm;
+    s[blk->prow[p]] = sj;
+    blk->pc[p] *= sj;
+    for (int q = blk->pstart[p]; q < blk->pstart[p + 1]; ++q)
+      blk->cval[q] *= sj;
+    any = true;
+  }
+  if (any) blk->var_scale = s;
 }
 
 void Model::DetectIdentityRuns(const Problem& problem) {
@@ -963,6 +994,7 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
     }
     block_m_[k] += static_cast<int>(blk.groups.size());
     num_groups_ += static_cast<int>(blk.groups.size());
+    ScaleLpColumns(&blk);
   }
   for (char c : boundary_) num_boundary_ += c;
   trace_bound_.assign(K, std::numeric_limits<double>::infinity());
@@ -981,7 +1013,12 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
       covered += g.size;
     }
     if (covered == blk.n) trace_bound_[k] = fixed;
-    trace_bound_[k] = std::min(trace_bound_[k], problem.trace_bound(k));
+    double tb = problem.trace_bound(k);
+    if (!blk.var_scale.empty() && std::isfinite(tb)) {
+      // trace(X') = sum_j x_j / s_j <= T / min_j s_j.
+      tb /= *std::min_element(blk.var_scale.begin(), blk.var_scale.end());
+    }
+    trace_bound_[k] = std::min(trace_bound_[k], tb);
   }
   BuildLeastSquaresDirection(false);
   BuildLeastSquaresDirection(true);
@@ -2180,6 +2217,9 @@ void Solver::Solve(const Options& options, const Problem& problem,
   if (warm_ok) {
     for (int k = 0; k < K; ++k) {
       model.Y(x, k) = solution->factors[k].leftCols(model.blocks_[k].rank);
+      const std::vector<double>& vs = model.blocks_[k].var_scale;
+      for (size_t j = 0; j < vs.size(); ++j)
+        model.Y(x, k).row(j) /= std::sqrt(vs[j]);
     }
   } else {
     for (int k = 0; k < K; ++k) {
@@ -2694,7 +2734,12 @@ void Solver::Solve(const Options& options, const Problem& problem,
 
   // Solution in user units.
   solution->factors.resize(K);
-  for (int k = 0; k < K; ++k) solution->factors[k] = model.Y(x, k);
+  for (int k = 0; k < K; ++k) {
+    solution->factors[k] = model.Y(x, k);
+    const std::vector<double>& vs = model.blocks_[k].var_scale;
+    for (size_t j = 0; j < vs.size(); ++j)
+      solution->factors[k].row(j) *= std::sqrt(vs[j]);
+  }
   solution->y = Eigen::VectorXd::Zero(m);
   for (int j = 0; j < model.num_alm(); ++j) {
     solution->y(model.alm_user_[j]) = sn * y(j) * cs / model.alm_scale_[j];
