@@ -121,7 +121,9 @@ const std::map<std::string, std::string>& KnownFailing() {
       {"hinf1", "augmented Lagrangian stalls at 3.5e-5"},
       {"hinf2", "augmented Lagrangian stalls at 2.1e-4"},
       {"control2", "augmented Lagrangian stalls (objective off by 0.14)"},
-      {"arch0", "augmented Lagrangian stalls (objective off by 6e-3)"},
+      {"arch0",
+       "augmented Lagrangian too slow: 4.7e-6 from csdp, infeasibility "
+       "3e-6 after 15 s"},
   };
   return known;
 }
