@@ -2550,8 +2550,9 @@ void Solver::Solve(const Options& options, const Problem& problem,
         // A point solved only to the loose tolerance (the certificate is
         // tried early when infeas <= 0.1 feasibility_tolerance, e.g. when
         // the manifold keeps every constraint exactly: gpp*) is not taken
-        // for a saddle: solve it to the level's tolerance first.
-        const bool tight = tol <= grad_tol_level * 1.0001;
+        // for a saddle: solve it to the level's tolerance first (a converged
+        // Newton-KKT polish counts as solved).
+        const bool tight = tol <= grad_tol_level * 1.0001 || kkt_converged;
         if (lmin < -cert_tol / model.c_scale_ && inner_converged && tight) {
           level_end = true;  // saddle: climb the staircase
           break;
