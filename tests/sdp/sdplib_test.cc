@@ -122,8 +122,8 @@ const std::map<std::string, std::string>& KnownFailing() {
       {"hinf2", "augmented Lagrangian stalls at 2.1e-4"},
       {"control2", "augmented Lagrangian stalls (objective off by 0.14)"},
       {"arch0",
-       "augmented Lagrangian too slow: 4.7e-6 from csdp, infeasibility "
-       "3e-6 after 15 s"},
+       "too slow: objective 9e-9 from csdp but no certificate within "
+       "15 s"},
   };
   return known;
 }
