@@ -71,7 +71,7 @@ class SdpIkProblem {
     // far with every angle perturbed by N(0, fallback_perturbation_rad), and
     // a uniform random pose; keeping the best and stopping once the
     // certificate holds. 0 disables.
-    int fallback_random_starts = 20;
+    int fallback_random_starts = 60;
     double fallback_perturbation_rad = 0.3;
     uint64_t seed = 1;
     // Certified when f - d <= gap_tolerance_relative * (L^2 + f), L the

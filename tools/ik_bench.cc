@@ -61,6 +61,9 @@ DEFINE_bool(local_hard_limits, false,
             "its costs are not costs of valid poses. On: every local cost "
             "is a valid pose's, the fair reference for SDP-IK and its "
             "certificate.");
+DEFINE_int32(fallback_starts, -1,
+             "SDP-IK fallback starts when not certified (default: "
+             "SdpIkProblem's).");
 DEFINE_int32(report_pose, -1,
              "Print SDP-IK's FullReport of this pose (0-based) to stderr.");
 DEFINE_double(sdp_max_time_s, -1.0,
@@ -251,6 +254,9 @@ int Run() {
     sdp_options.warm_start = false;
     if (FLAGS_sdp_max_time_s > 0.0) {
       sdp_options.sdp.max_time_seconds = FLAGS_sdp_max_time_s;
+    }
+    if (FLAGS_fallback_starts >= 0) {
+      sdp_options.fallback_random_starts = FLAGS_fallback_starts;
     }
     SdpIkProblem sdp_ik(&skeleton, sdp_options);
     std::vector<PoseResult> results(FLAGS_poses);
