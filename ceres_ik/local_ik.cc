@@ -9,10 +9,13 @@
 #include "ceres_ik/ik_problem.h"
 #include "ceres_ik/internal/ceres_settings_check.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "ceres_ik/internal/stopwatch.h"
 #include "ceres_ik/synthetic.h"
 
 namespace ceres_ik {
 namespace {
+
+using internal::MillisecondsSince;
 
 constexpr internal::EnumName<LocalMethod> kMethodNames[] = {
     {LocalMethod::kLevenbergMarquardt, "lm"},
@@ -22,12 +25,6 @@ constexpr internal::EnumName<LocalMethod> kMethodNames[] = {
     {LocalMethod::kLbfgs, "lbfgs"},
     {LocalMethod::kBfgs, "bfgs"},
 };
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 ceres::Solver::Options CeresOptions(const LocalIkSolver::Options& options) {
   ceres::Solver::Options ceres_options;

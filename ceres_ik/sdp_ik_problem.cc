@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "ceres_ik/forward_kinematics.h"
+#include "ceres_ik/internal/stopwatch.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/rounding.h"
 #include "ceres_ik/synthetic.h"
@@ -15,12 +16,9 @@
 namespace ceres_ik {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using internal::MillisecondsSince;
 
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start)
-      .count();
-}
+using Clock = std::chrono::steady_clock;
 
 // `best` with the angles of one joint redrawn uniformly within their limits:
 // the `level`-th (mod 3) nearest joint with DOFs above the worst-fitted

@@ -12,18 +12,16 @@
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
 #include "ceres_ik/internal/multi_frame_inputs.h"
+#include "ceres_ik/internal/stopwatch.h"
 #include "ceres_ik/synthetic.h"
 #include "sdp/internal/logging.h"
 
 namespace ceres_ik {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using internal::MillisecondsSince;
 
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start)
-      .count();
-}
+using Clock = std::chrono::steady_clock;
 
 // Linear interpolation between order statistics (the "type 7" quantile of
 // R and NumPy); `sorted` ascending and non-empty.

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "ceres_ik/internal/stopwatch.h"
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/sdp_ik_problem.h"
@@ -72,12 +73,9 @@ DEFINE_double(sdp_max_time_s, -1.0,
 namespace ceres_ik {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using internal::MillisecondsSince;
 
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start)
-      .count();
-}
+using Clock = std::chrono::steady_clock;
 
 std::vector<std::string> Split(const std::string& text) {
   std::vector<std::string> out;

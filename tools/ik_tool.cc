@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "ceres_ik/internal/stopwatch.h"
 #include "ceres_ik/io/observations_json.h"
 #include "ceres_ik/io/skeleton_file.h"
 #include "ceres_ik/io/skeleton_json.h"
@@ -85,16 +86,12 @@ DEFINE_string(svg, "",
 namespace ceres_ik {
 namespace {
 
+using internal::MillisecondsSince;
+
 // Prints "ik_tool: <reason>" and returns the exit code for bad input.
 int Fail(const std::string& reason) {
   std::cerr << "ik_tool: " << reason << std::endl;
   return 1;
-}
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now() - start)
-      .count();
 }
 
 const char* LocalStatus(const LocalIkSolver::Summary& summary) {
