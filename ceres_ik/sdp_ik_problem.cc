@@ -73,6 +73,13 @@ bool SdpIkProblem::Options::IsValid(std::string* error) const {
     *error = "limit_weight must be finite and >= 0";
     return false;
   }
+  for (size_t i = 0; i < early_stop_iterations.size(); ++i) {
+    if (early_stop_iterations[i] < 1 ||
+        (i > 0 && early_stop_iterations[i] <= early_stop_iterations[i - 1])) {
+      *error = "early_stop_iterations must be ascending and >= 1";
+      return false;
+    }
+  }
   if (max_refinement_iterations <= 0) {
     *error = "max_refinement_iterations must be > 0";
     return false;
@@ -120,6 +127,158 @@ bool SdpIkProblem::AddToProblem(const Observations& observations, Pose* pose,
   return true;
 }
 
+namespace {
+
+// Refines starting poses with the certificate's stopping rule and keeps the
+// best (step 4 of the file comment of sdp_ik_problem.h).
+class Refiner {
+ public:
+  Refiner(const Skeleton& skeleton, const Observations& observations,
+          const SdpIkProblem::Options& options, double length_scale_mm,
+          SdpIkProblem::Summary* summary)
+      : skeleton_(skeleton),
+        observations_(observations),
+        options_(options),
+        scale2_(length_scale_mm * length_scale_mm),
+        summary_(summary) {
+    hard_.limit_weight = options.limit_weight;
+    hard_.hard_limits = true;
+    hard_.max_iterations = options.max_refinement_iterations;
+    soft_ = hard_;
+    soft_.hard_limits = false;
+  }
+
+  // f - d within `fraction` of the certificate's tolerance, d the current
+  // summary->lower_bound_mm2.
+  bool WithinGap(const Pose& pose, double fraction) const {
+    const double f = ObjectiveF(skeleton_, observations_, pose);
+    return f - summary_->lower_bound_mm2 <=
+           fraction * options_.gap_tolerance_relative * (scale2_ + f);
+  }
+
+  // Refines `start` and records its refined cost in
+  // summary->candidates[index]. Ceres' projected steps stall where the
+  // optimum lies on a limit (measured on hand-end poses: 0.01-0.05 mm from
+  // an exact fit, "parameter tolerance reached"); then a second try runs
+  // with the limits as the eq. (16) penalty and, from that pose wrapped into
+  // the limits, bounded again. A stall inside the tolerance is retried too:
+  // on CMU frames (L about 1 m) the tolerance allows 0.02 mm RMS where an
+  // exact fit exists.
+  void Refine(const Pose& start, size_t index) {
+    Pose candidate = start;
+    LocalIkSolver::Summary local_summary;
+    LocalIkSolver::Solve(hard_, skeleton_, observations_, &candidate,
+                         &local_summary);
+    if (!WithinGap(candidate, 1e-3)) {
+      Pose second = start;
+      LocalIkSolver::Solve(soft_, skeleton_, observations_, &second,
+                           &local_summary);
+      WrapPoseIntoLimits(skeleton_, &second);
+      LocalIkSolver::Solve(hard_, skeleton_, observations_, &second,
+                           &local_summary);
+      if (ObjectiveF(skeleton_, observations_, second) <
+          ObjectiveF(skeleton_, observations_, candidate)) {
+        candidate = second;
+      }
+    }
+    const double cost = Cost15(skeleton_, observations_, candidate);
+    summary_->candidates[index].refined_cost_mm = cost;
+    if (cost < best_cost_) {
+      best_cost_ = cost;
+      best_ = candidate;
+      summary_->best_candidate = static_cast<int>(index);
+    }
+  }
+
+  bool has_best() const { return std::isfinite(best_cost_); }
+  const Pose& best() const { return best_; }
+
+ private:
+  const Skeleton& skeleton_;
+  const Observations& observations_;
+  const SdpIkProblem::Options& options_;
+  const double scale2_;
+  SdpIkProblem::Summary* summary_;
+  LocalIkSolver::Options hard_;
+  LocalIkSolver::Options soft_;
+  double best_cost_ = std::numeric_limits<double>::infinity();
+  Pose best_;
+};
+
+// Appends the rounding candidates to summary->candidates (rounded cost, the
+// SDP's inner iterations; the i-th at summary index first + i, first the
+// size before) and returns their i, lowest rounded cost first.
+std::vector<size_t> AddRoundedCandidates(
+    const Skeleton& skeleton, const Observations& observations,
+    const std::vector<RoundedPose>& rounded, int sdp_iterations,
+    SdpIkProblem::Summary* summary) {
+  std::vector<size_t> order;
+  std::vector<double> cost;
+  for (const RoundedPose& r : rounded) {
+    SdpIkProblem::Candidate candidate;
+    candidate.method = r.method;
+    candidate.sdp_iterations = sdp_iterations;
+    candidate.rounded_cost_mm = Cost15(skeleton, observations, r.pose);
+    order.push_back(order.size());
+    cost.push_back(candidate.rounded_cost_mm);
+    summary->candidates.push_back(candidate);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return cost[a] < cost[b]; });
+  return order;
+}
+
+}  // namespace
+
+void SdpIkProblem::SolveSdp(const std::vector<int>& early_stop_iterations,
+                            const Checkpoint& checkpoint,
+                            sdp::Solution* solution, Summary* summary) {
+  // Continuing from the previous checkpoint's solution (factors,
+  // multipliers, penalty) is a warm start of the same problem.
+  sdp::Solver::Options sdp_options = options_.sdp;
+  sdp_options.warm_start = options_.warm_start;
+  const Clock::time_point start = Clock::now();
+  double callback_ms = 0.0;
+  int done_iterations = 0;
+  std::vector<int> stops = early_stop_iterations;
+  stops.push_back(options_.sdp.max_iterations);
+  for (size_t c = 0; c < stops.size(); ++c) {
+    const bool last = c + 1 == stops.size();
+    sdp::Solver::Options step = sdp_options;
+    step.max_iterations = std::max(1, stops[c] - done_iterations);
+    step.max_time_seconds = std::max(1e-6, options_.sdp.max_time_seconds -
+                                               MillisecondsSince(start) * 1e-3 +
+                                               callback_ms * 1e-3);
+    sdp::Solver::Summary step_summary;
+    sdp::Solver::Solve(step, relaxation_.problem(), solution, &step_summary);
+    const int total_outer =
+        summary->sdp_summary.outer_iterations + step_summary.outer_iterations;
+    const int total_inner = done_iterations + step_summary.inner_iterations;
+    const bool warm =
+        c == 0 ? step_summary.warm_started : summary->sdp_summary.warm_started;
+    summary->sdp_summary = step_summary;
+    summary->sdp_summary.outer_iterations = total_outer;
+    summary->sdp_summary.inner_iterations = total_inner;
+    summary->sdp_summary.warm_started = warm;
+    done_iterations = total_inner;
+    sdp_options.warm_start = true;
+    if (last ||
+        step_summary.termination_type != sdp::TerminationType::kNoConvergence ||
+        step_summary.inner_iterations < step.max_iterations ||
+        !step_summary.IsSolutionUsable() || solution->empty()) {
+      break;
+    }
+    const Clock::time_point callback_start = Clock::now();
+    const bool stop = checkpoint(*solution, done_iterations);
+    callback_ms += MillisecondsSince(callback_start);
+    if (stop) {
+      summary->sdp_early_stop_iterations = done_iterations;
+      break;
+    }
+  }
+  summary->sdp_ms = MillisecondsSince(start) - callback_ms;
+}
+
 bool SdpIkProblem::Run(const Observations& observations, bool refine,
                        Pose* pose, Summary* summary) {
   const Clock::time_point start = Clock::now();
@@ -145,16 +304,34 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   summary->length_scale_mm = relaxation_.length_scale_mm();
   summary->num_fixed_dofs = relaxation_.num_fixed_dofs();
 
-  // 2. Burer-Monteiro staircase.
-  stage = Clock::now();
+  // 2. Burer-Monteiro staircase, with early stops: f is a sum of squares, so
+  // 0 bounds it below and an exact fit certifies itself. At each of
+  // options.early_stop_iterations the SDP's iterate is rounded and its best
+  // candidate refined; once that is within a thousandth of the tolerance of
+  // 0, the SDP stops there (docs/sdp_ik.md Sec. 4).
+  summary->lower_bound_mm2 = 0.0;
+  Refiner refiner(*skeleton_, observations, options_,
+                  relaxation_.length_scale_mm(), summary);
+  auto checkpoint = [&](const sdp::Solution& iterate, int iterations) {
+    Clock::time_point t = Clock::now();
+    const std::vector<RoundedPose> rounded =
+        RoundSolution(*skeleton_, relaxation_, iterate);
+    const size_t first = summary->candidates.size();
+    const std::vector<size_t> order = AddRoundedCandidates(
+        *skeleton_, observations, rounded, iterations, summary);
+    summary->rounding_ms += MillisecondsSince(t);
+    if (order.empty()) return false;
+    t = Clock::now();
+    refiner.Refine(rounded[order.front()].pose, first + order.front());
+    summary->refinement_ms += MillisecondsSince(t);
+    return refiner.WithinGap(refiner.best(), 1e-3);
+  };
   sdp::Solution solution;
   if (options_.warm_start) solution = warm_start_;
-  sdp::Solver::Options sdp_options = options_.sdp;
-  sdp_options.warm_start = options_.warm_start;
-  sdp::Solver::Solve(sdp_options, relaxation_.problem(), &solution,
-                     &summary->sdp_summary);
-  summary->sdp_ms = MillisecondsSince(stage);
+  SolveSdp(refine ? options_.early_stop_iterations : std::vector<int>(),
+           checkpoint, &solution, summary);
   summary->sdp_warm_started = summary->sdp_summary.warm_started;
+  const bool stopped_early = summary->sdp_early_stop_iterations >= 0;
   // A failed SDP still gives a pose: the fallback starts below, reported as
   // not certified.
   const bool sdp_usable =
@@ -168,106 +345,56 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     sdp_failure = "SDP solver failed (" + summary->sdp_summary.message + ")";
   }
   const double dual_bound = summary->sdp_summary.dual_bound;
-  // f is a sum of squares, so 0 is a lower bound too: an exact fit is
-  // certified even where the SDP gave no (or a weak) bound.
+  // f >= 0 is a lower bound too: an exact fit is certified even where the
+  // SDP gave no (or a weak) bound.
   summary->sdp_lower_bound_mm2 = sdp_usable && std::isfinite(dual_bound)
                                      ? relaxation_.ToMm2(dual_bound)
                                      : -std::numeric_limits<double>::infinity();
   summary->lower_bound_mm2 = std::max(0.0, summary->sdp_lower_bound_mm2);
 
-  // 3. Rounding.
+  // 3. Rounding of the SDP's final solution (not needed after an early stop:
+  // its pose is already an exact fit).
   stage = Clock::now();
   std::vector<RoundedPose> rounded;
-  if (sdp_usable) rounded = RoundSolution(*skeleton_, relaxation_, solution);
-  int best_rounded = -1;
-  for (size_t c = 0; c < rounded.size(); ++c) {
-    Candidate candidate;
-    candidate.method = rounded[c].method;
-    candidate.rounded_cost_mm =
-        Cost15(*skeleton_, observations, rounded[c].pose);
-    summary->candidates.push_back(candidate);
-    if (best_rounded < 0 ||
-        candidate.rounded_cost_mm <
-            summary->candidates[best_rounded].rounded_cost_mm) {
-      best_rounded = static_cast<int>(c);
-    }
+  std::vector<size_t> order;
+  const size_t first_final = summary->candidates.size();
+  if (sdp_usable && !stopped_early) {
+    rounded = RoundSolution(*skeleton_, relaxation_, solution);
+    order =
+        AddRoundedCandidates(*skeleton_, observations, rounded,
+                             summary->sdp_summary.inner_iterations, summary);
   }
-  summary->rounding_ms = MillisecondsSince(stage);
+  summary->rounding_ms += MillisecondsSince(stage);
 
-  // 4. Refinement.
+  // 4. Refinement: lowest rounded cost first; the others only while f - d
+  // exceeds a thousandth of the certificate's tolerance (on CMU frames a
+  // first candidate within the tolerance was 0.09 mm RMS from an exact fit
+  // another candidate reached).
   stage = Clock::now();
-  Random random(options_.seed);
-  Pose best = best_rounded >= 0
-                  ? rounded[best_rounded].pose
-                  : RandomStart(*skeleton_, observations, &random);
-  summary->best_candidate = best_rounded;
-  LocalIkSolver::Options hard;
-  hard.limit_weight = options_.limit_weight;
-  hard.hard_limits = true;
-  hard.max_iterations = options_.max_refinement_iterations;
-  // Ceres' projected steps stall where the optimum lies on a limit (measured
-  // on hand-end poses: 0.01-0.05 mm from an exact fit, "parameter tolerance
-  // reached"); then a second try runs with the limits as the eq. (16)
-  // penalty and, from that pose wrapped into the limits, bounded again.
-  LocalIkSolver::Options soft = hard;
-  soft.hard_limits = false;
-  const double scale2 =
-      relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
-  // f - d within `fraction` of the certificate's tolerance.
-  auto within_gap = [&](const Pose& p, double fraction) {
-    const double f = ObjectiveF(*skeleton_, observations, p);
-    return f - summary->lower_bound_mm2 <=
-           fraction * options_.gap_tolerance_relative * (scale2 + f);
-  };
-  double best_cost = std::numeric_limits<double>::infinity();
-  auto refine_candidate = [&](Pose candidate, size_t index) {
-    const Pose start = candidate;
-    LocalIkSolver::Summary local_summary;
-    LocalIkSolver::Solve(hard, *skeleton_, observations, &candidate,
-                         &local_summary);
-    // A stall inside the tolerance is retried too: on CMU frames (L about
-    // 1 m) the tolerance allows 0.02 mm RMS where an exact fit exists.
-    if (!within_gap(candidate, 1e-3)) {
-      Pose second = start;
-      LocalIkSolver::Solve(soft, *skeleton_, observations, &second,
-                           &local_summary);
-      WrapPoseIntoLimits(*skeleton_, &second);
-      LocalIkSolver::Solve(hard, *skeleton_, observations, &second,
-                           &local_summary);
-      if (ObjectiveF(*skeleton_, observations, second) <
-          ObjectiveF(*skeleton_, observations, candidate)) {
-        candidate = second;
-      }
-    }
-    const double cost = Cost15(*skeleton_, observations, candidate);
-    summary->candidates[index].refined_cost_mm = cost;
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = candidate;
-      summary->best_candidate = static_cast<int>(index);
-    }
-  };
-  if (refine && best_rounded >= 0) {
-    // Lowest rounded cost first; the others only while f - d exceeds a
-    // thousandth of the certificate's tolerance (on CMU frames a first
-    // candidate within the tolerance was 0.09 mm RMS from an exact fit
-    // another candidate reached).
-    std::vector<size_t> order(rounded.size());
-    for (size_t c = 0; c < order.size(); ++c) order[c] = c;
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-      return summary->candidates[a].rounded_cost_mm <
-             summary->candidates[b].rounded_cost_mm;
-    });
+  if (refine) {
     for (size_t c : order) {
-      if (c != order.front() &&
-          (!options_.refine_all_candidates || within_gap(best, 1e-3))) {
+      if (refiner.has_best() && (!options_.refine_all_candidates ||
+                                 refiner.WithinGap(refiner.best(), 1e-3))) {
         break;
       }
-      refine_candidate(rounded[c].pose, c);
+      refiner.Refine(rounded[c].pose, first_final + c);
     }
   }
-  summary->refinement_ms = MillisecondsSince(stage);
+  Random random(options_.seed);
+  Pose best;
+  if (refiner.has_best()) {
+    best = refiner.best();
+  } else if (!order.empty()) {
+    best = rounded[order.front()].pose;
+    summary->best_candidate = static_cast<int>(first_final + order.front());
+  } else {
+    best = RandomStart(*skeleton_, observations, &random);
+  }
+  summary->refinement_ms += MillisecondsSince(stage);
+
   // 5. Certificate; when it fails, the fallback starts, then certify again.
+  const double scale2 =
+      relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
   auto certify = [&]() {
     summary->cost_mm = Cost15(*skeleton_, observations, best);
     summary->objective_f_mm2 = ObjectiveF(*skeleton_, observations, best);
@@ -279,9 +406,10 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                          summary->gap_mm2 <= summary->gap_tolerance_mm2;
   };
   certify();
-  const int fallback_starts = rounded.empty()
-                                  ? std::max(1, options_.fallback_random_starts)
-                                  : options_.fallback_random_starts;
+  const bool have_rounding = summary->candidates.size() > 0;
+  const int fallback_starts =
+      have_rounding ? options_.fallback_random_starts
+                    : std::max(1, options_.fallback_random_starts);
   if (refine && !summary->certified && fallback_starts > 0) {
     stage = Clock::now();
     // Three kinds of start in turn, stopping as soon as the certificate
@@ -290,9 +418,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     // with every angle perturbed (the rounding is often near a good basin),
     // and a uniform random pose.
     for (int k = 0; k < fallback_starts && !summary->certified; ++k) {
-      Candidate candidate;
-      candidate.method = RoundingMethod::kRandomStart;
-      const int kind = rounded.empty() ? 2 : k % 3;
+      const int kind = have_rounding ? k % 3 : 2;
       Pose start;
       if (kind == 0 && RedrawJointNearWorstFit(*skeleton_, observations, best,
                                                k / 3, &random, &start)) {
@@ -311,10 +437,12 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
       } else {
         start = RandomStart(*skeleton_, observations, &random);
       }
+      Candidate candidate;
+      candidate.method = RoundingMethod::kRandomStart;
+      candidate.rounded_cost_mm = Cost15(*skeleton_, observations, start);
       summary->candidates.push_back(candidate);
-      summary->candidates.back().rounded_cost_mm =
-          Cost15(*skeleton_, observations, start);
-      refine_candidate(start, summary->candidates.size() - 1);
+      refiner.Refine(start, summary->candidates.size() - 1);
+      best = refiner.best();
       ++summary->fallback_starts_used;
       certify();
     }
@@ -324,7 +452,11 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   *pose = best;
   if (summary->certified) {
     summary->status = Status::kCertifiedGlobalOptimum;
-    summary->message = "f - d within tolerance: globally optimal";
+    summary->message =
+        stopped_early
+            ? "exact fit (f within tolerance of 0): globally optimal; SDP "
+              "stopped early"
+            : "f - d within tolerance: globally optimal";
   } else {
     summary->status = Status::kNotCertified;
     std::ostringstream why;
@@ -350,15 +482,22 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
 }
 
 std::string SdpIkProblem::Summary::BriefReport() const {
+  char sdp[96];
+  if (sdp_early_stop_iterations >= 0) {
+    std::snprintf(sdp, sizeof(sdp), "SDP stopped early at %d iterations",
+                  sdp_early_stop_iterations);
+  } else {
+    std::snprintf(sdp, sizeof(sdp), "SDP %s",
+                  sdp::TerminationTypeToString(sdp_summary.termination_type));
+  }
   char buffer[512];
   std::snprintf(
       buffer, sizeof(buffer),
       "SDP-IK: %s, cost %.6g mm, f %.6g mm^2, lower bound %.6g "
-      "mm^2, gap %.3g mm^2 (tol %.3g); SDP %s rank %d; %.3f ms "
+      "mm^2, gap %.3g mm^2 (tol %.3g); %s, rank %d; %.3f ms "
       "(sdp %.3f, rounding %.3f, refinement %.3f)",
       StatusToString(status), cost_mm, objective_f_mm2, lower_bound_mm2,
-      gap_mm2, gap_tolerance_mm2,
-      sdp::TerminationTypeToString(sdp_summary.termination_type),
+      gap_mm2, gap_tolerance_mm2, sdp,
       sdp_summary.final_ranks.empty() ? 0 : sdp_summary.final_ranks[0],
       total_ms, sdp_ms, rounding_ms, refinement_ms);
   return buffer;
@@ -378,9 +517,16 @@ std::string SdpIkProblem::Summary::FullReport() const {
       << length_scale_mm << " mm)\n";
   out << "  tie-break fixed DOFs   " << num_fixed_dofs << "\n";
   out << "  max limit violation    " << max_limit_violation_rad << " rad\n";
+  if (sdp_early_stop_iterations >= 0) {
+    out << "  SDP early stop         after " << sdp_early_stop_iterations
+        << " inner iterations (exact fit)\n";
+  }
   for (size_t c = 0; c < candidates.size(); ++c) {
-    out << "  candidate " << RoundingMethodToString(candidates[c].method)
-        << ": rounded " << candidates[c].rounded_cost_mm << " mm, ";
+    out << "  candidate " << RoundingMethodToString(candidates[c].method);
+    if (candidates[c].sdp_iterations >= 0) {
+      out << " (SDP iterate " << candidates[c].sdp_iterations << ")";
+    }
+    out << ": rounded " << candidates[c].rounded_cost_mm << " mm, ";
     if (candidates[c].refined_cost_mm >= 0.0) {
       out << "refined " << candidates[c].refined_cost_mm << " mm";
     } else {

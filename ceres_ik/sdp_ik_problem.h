@@ -31,6 +31,7 @@
 #ifndef CERES_IK_SDP_IK_PROBLEM_H_
 #define CERES_IK_SDP_IK_PROBLEM_H_
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,12 @@ class SdpIkProblem {
     // Warm-start the SDP from the previous Solve (same skeleton and
     // observed joints).
     bool warm_start = true;
+    // Early stops (docs/sdp_ik.md Sec. 4): after these many inner iterations
+    // of the SDP (ascending), its iterate is rounded and the best candidate
+    // refined; when that is an exact fit (f within a thousandth of the
+    // certificate's tolerance of 0, which bounds f below) the SDP stops
+    // there. Empty: the SDP always runs to convergence (as the paper).
+    std::vector<int> early_stop_iterations = {4, 16, 64};
     // Refine the rounding candidates in order of rounded cost until f - d is
     // within a thousandth of the certificate's tolerance (true), or only the
     // one with the lowest rounded cost (false).
@@ -91,6 +98,9 @@ class SdpIkProblem {
 
   struct Candidate {
     RoundingMethod method = RoundingMethod::kHinge;
+    // Inner iterations of the SDP iterate it was rounded from (-1: not a
+    // rounding).
+    int sdp_iterations = -1;
     double rounded_cost_mm = -1.0;  // Eq. (15) before refinement.
     double refined_cost_mm = -1.0;  // After (-1 if not refined).
   };
@@ -122,6 +132,9 @@ class SdpIkProblem {
     int fallback_starts_used = 0;
     sdp::Solver::Summary sdp_summary;
     bool sdp_warm_started = false;
+    // Inner iterations at which the SDP stopped early on an exact fit (-1:
+    // it did not; Options::early_stop_iterations).
+    int sdp_early_stop_iterations = -1;
     // Per stage, ms.
     double relaxation_ms = 0.0;
     double sdp_ms = 0.0;
@@ -160,8 +173,20 @@ class SdpIkProblem {
   void ResetWarmStart() { warm_start_ = sdp::Solution(); }
 
  private:
+  // Rounds and refines an SDP iterate after `iterations` inner iterations;
+  // true stops the SDP.
+  using Checkpoint =
+      std::function<bool(const sdp::Solution& iterate, int iterations)>;
+
   bool Run(const Observations& observations, bool refine, Pose* pose,
            Summary* summary);
+  // The SDP stage: sdp::Solver::Solve, interrupted at each of
+  // `early_stop_iterations` for `checkpoint` (and continued from there by a
+  // warm start unless it returns true). Fills sdp_summary, sdp_ms (without
+  // the checkpoints' time) and sdp_early_stop_iterations.
+  void SolveSdp(const std::vector<int>& early_stop_iterations,
+                const Checkpoint& checkpoint, sdp::Solution* solution,
+                Summary* summary);
 
   const Skeleton* skeleton_;
   Options options_;

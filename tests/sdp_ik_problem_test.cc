@@ -83,6 +83,73 @@ TEST(SdpIkProblem, CertificateIsNeverContradictedByLocalStarts) {
   }
 }
 
+// f >= 0, so an exact fit certifies itself: the SDP stops at the first
+// early-stop iterate whose rounding refines to one, long before it
+// converges, and the answer is the same exact fit.
+TEST(SdpIkProblem, EarlyStopCertifiesExactFitsBeforeTheSdpConverges) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  int stopped_early = 0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Pose truth;
+    const Observations observations =
+        Synthetic(skeleton, seed, ObservedSet::kEnd, 0.0, &truth);
+    SdpIkProblem::Options full_options = DeterministicOptions();
+    full_options.early_stop_iterations.clear();
+    SdpIkProblem full(&skeleton, full_options);
+    SdpIkProblem early(&skeleton, DeterministicOptions());
+    SdpIkProblem::Summary full_summary, early_summary;
+    Pose full_pose, early_pose;
+    ASSERT_TRUE(full.Solve(observations, &full_pose, &full_summary));
+    ASSERT_TRUE(early.Solve(observations, &early_pose, &early_summary));
+    EXPECT_EQ(full_summary.sdp_early_stop_iterations, -1);
+    EXPECT_TRUE(early_summary.certified) << early_summary.FullReport();
+    EXPECT_LE(early_summary.cost_mm, 0.01) << early_summary.FullReport();
+    EXPECT_EQ(early_summary.max_limit_violation_rad, 0.0);
+    if (early_summary.sdp_early_stop_iterations < 0) continue;
+    ++stopped_early;
+    EXPECT_EQ(early_summary.sdp_summary.inner_iterations,
+              early_summary.sdp_early_stop_iterations);
+    EXPECT_LT(early_summary.sdp_summary.inner_iterations,
+              full_summary.sdp_summary.inner_iterations);
+    // The SDP's bound at the early stop is still rigorous.
+    if (std::isfinite(early_summary.sdp_lower_bound_mm2)) {
+      EXPECT_LE(early_summary.sdp_lower_bound_mm2,
+                early_summary.objective_f_mm2 + 1e-9);
+    }
+    EXPECT_NE(early_summary.message.find("stopped early"), std::string::npos);
+  }
+  EXPECT_GE(stopped_early, 2);
+}
+
+// With noise and every joint observed no pose fits exactly: no early stop,
+// the SDP runs to its own end.
+TEST(SdpIkProblem, NoEarlyStopWithoutAnExactFit) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  Pose truth;
+  const Observations observations =
+      Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
+  SdpIkProblem::Options options;
+  options.sdp.max_time_seconds = 5.0;
+  options.fallback_random_starts = 0;
+  SdpIkProblem sdp_ik(&skeleton, options);
+  SdpIkProblem::Summary summary;
+  Pose pose;
+  ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &summary));
+  EXPECT_GT(summary.cost_mm, 1.0);
+  EXPECT_EQ(summary.sdp_early_stop_iterations, -1);
+  EXPECT_GT(summary.sdp_summary.inner_iterations,
+            options.early_stop_iterations.back());
+  // One refined rounding per early-stop iterate, then the final ones.
+  int early_candidates = 0;
+  for (const SdpIkProblem::Candidate& c : summary.candidates) {
+    if (c.sdp_iterations >= 0 &&
+        c.sdp_iterations < summary.sdp_summary.inner_iterations) {
+      ++early_candidates;
+    }
+  }
+  EXPECT_EQ(early_candidates, 3 * options.early_stop_iterations.size());
+}
+
 // A user residual on top: pull the index MCP flexion toward a target angle.
 struct AnglePrior {
   explicit AnglePrior(double target) : target(target) {}
@@ -142,6 +209,12 @@ TEST(SdpIkProblem, InvalidInputFailsWithAReason) {
   EXPECT_FALSE(bad_problem.Solve(one, &pose, &summary));
   EXPECT_NE(summary.message.find("max_refinement_iterations"),
             std::string::npos);
+  SdpIkProblem::Options unordered;
+  unordered.early_stop_iterations = {16, 4};
+  SdpIkProblem unordered_problem(&skeleton, unordered);
+  EXPECT_FALSE(unordered_problem.Solve(one, &pose, &summary));
+  EXPECT_NE(summary.message.find("early_stop_iterations"), std::string::npos)
+      << summary.message;
 }
 
 }  // namespace

@@ -30,6 +30,7 @@
 #include "glog/logging.h"
 #include "sdp/csdp.h"
 #include "sdp/sdpa_io.h"
+#include "tools/sdp_ik_flags.h"
 #include "tools/svg.h"
 
 DEFINE_string(skeletons, "hand,body",
@@ -54,7 +55,6 @@ DEFINE_string(svg_prefix, "",
 DEFINE_int32(csdp_poses, 0,
              "Also run csdp on the exported SDP of the first N poses of "
              "each setting and report both times (needs csdp on PATH).");
-DEFINE_string(rotation_cuts, "root", "SDP-IK cuts: none, root, all.");
 DEFINE_bool(local_hard_limits, false,
             "Bound the local runs' angles to the limits (lm/dogleg only). "
             "Off: the paper's baseline, eq. (16), whose penalty lets noisy "
@@ -62,13 +62,8 @@ DEFINE_bool(local_hard_limits, false,
             "its costs are not costs of valid poses. On: every local cost "
             "is a valid pose's, the fair reference for SDP-IK and its "
             "certificate.");
-DEFINE_int32(fallback_starts, -1,
-             "SDP-IK fallback starts when not certified (default: "
-             "SdpIkProblem's).");
 DEFINE_int32(report_pose, -1,
              "Print SDP-IK's FullReport of this pose (0-based) to stderr.");
-DEFINE_double(sdp_max_time_s, -1.0,
-              "SDP stage time limit, s (default: SdpIkProblem's).");
 
 namespace ceres_ik {
 namespace {
@@ -191,9 +186,10 @@ int Run() {
     std::fprintf(stderr, "ik_bench: --poses and --starts must be >= 1\n");
     return 1;
   }
-  RotationCuts cuts;
-  if (!RotationCutsFromString(FLAGS_rotation_cuts, &cuts)) {
-    std::fprintf(stderr, "ik_bench: --rotation_cuts must be none|root|all\n");
+  SdpIkProblem::Options flag_options;
+  std::string flag_error;
+  if (!ApplySdpIkFlags(&flag_options, &flag_error)) {
+    std::fprintf(stderr, "ik_bench: %s\n", flag_error.c_str());
     return 1;
   }
   std::vector<Setting> settings;
@@ -246,16 +242,9 @@ int Run() {
   for (size_t si = 0; si < settings.size(); ++si) {
     const Setting& setting = settings[si];
     const Skeleton& skeleton = *setting.skeleton;
-    SdpIkProblem::Options sdp_options;
-    sdp_options.relaxation.rotation_cuts = cuts;
+    SdpIkProblem::Options sdp_options = flag_options;
     // Poses are independent: no warm start between them.
     sdp_options.warm_start = false;
-    if (FLAGS_sdp_max_time_s > 0.0) {
-      sdp_options.sdp.max_time_seconds = FLAGS_sdp_max_time_s;
-    }
-    if (FLAGS_fallback_starts >= 0) {
-      sdp_options.fallback_random_starts = FLAGS_fallback_starts;
-    }
     SdpIkProblem sdp_ik(&skeleton, sdp_options);
     std::vector<PoseResult> results(FLAGS_poses);
     const Clock::time_point setting_start = Clock::now();

@@ -27,15 +27,13 @@
 #include "ceres_ik/sequence_solver.h"
 #include "gflags/gflags.h"
 #include "tools/ik_output.h"
+#include "tools/sdp_ik_flags.h"
 
 DECLARE_string(skeleton);
 DECLARE_string(observations);
 DECLARE_int64(synthetic_seed);
 DECLARE_double(noise_mm);
 DECLARE_string(observe);
-DECLARE_string(rotation_cuts);
-DECLARE_double(sdp_max_time_s);
-DECLARE_int32(fallback_starts);
 DECLARE_double(lambda);
 DECLARE_int32(max_iterations);
 DECLARE_double(exact_mm);
@@ -337,16 +335,8 @@ int RunSequenceMode() {
   options.local.limit_weight = FLAGS_lambda;
   options.local.max_iterations = FLAGS_max_iterations;
   options.sdp.limit_weight = FLAGS_lambda;
-  if (FLAGS_sdp_max_time_s > 0.0) {
-    options.sdp.sdp.max_time_seconds = FLAGS_sdp_max_time_s;
-  }
-  if (FLAGS_fallback_starts >= 0) {
-    options.sdp.fallback_random_starts = FLAGS_fallback_starts;
-  }
-  if (!RotationCutsFromString(FLAGS_rotation_cuts,
-                              &options.sdp.relaxation.rotation_cuts)) {
-    return Fail("--rotation_cuts must be none, root or all (got '" +
-                FLAGS_rotation_cuts + "')");
+  if (!ApplySdpIkFlags(&options.sdp, &error)) {
+    return Fail("bad flag value: " + error);
   }
   if (!options.IsValid(&error)) return Fail("bad flag value: " + error);
   BoneCalibration::Options calibration_options;

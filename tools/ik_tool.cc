@@ -27,6 +27,7 @@
 #include "sdp/sdpa_io.h"
 #include "tools/ik_output.h"
 #include "tools/ik_sequence.h"
+#include "tools/sdp_ik_flags.h"
 #include "tools/svg.h"
 
 DEFINE_string(skeleton, "",
@@ -53,14 +54,6 @@ DEFINE_string(method, "sdp_ik",
 DEFINE_string(export_sdpa, "",
               "sdp_ik: write the SDP that is solved (first frame) to this "
               "SDPA sparse file (.dat-s); csdp FILE reaches the same optimum.");
-DEFINE_double(sdp_max_time_s, -1.0,
-              "sdp_ik and sequence mode's SDP-IK frames: time limit of the "
-              "SDP stage in seconds (default: SdpIkProblem's).");
-DEFINE_int32(fallback_starts, -1,
-             "sdp_ik and sequence mode's SDP-IK frames: random starts "
-             "refined when the certificate fails (default: SdpIkProblem's).");
-DEFINE_string(rotation_cuts, "root",
-              "sdp_ik: conv(SO(3)) cuts on none, the root or all frames.");
 DEFINE_string(local_method, "lm",
               "Ceres minimiser of the local solver: lm, dogleg, "
               "steepest_descent, ncg, lbfgs, bfgs.");
@@ -135,18 +128,9 @@ int Run() {
   }
   SdpIkProblem::Options sdp_options;
   sdp_options.limit_weight = FLAGS_lambda;
-  if (!RotationCutsFromString(FLAGS_rotation_cuts,
-                              &sdp_options.relaxation.rotation_cuts)) {
-    return Fail("--rotation_cuts must be none, root or all (got '" +
-                FLAGS_rotation_cuts + "')");
+  if (!ApplySdpIkFlags(&sdp_options, &error)) {
+    return Fail("bad flag value: " + error);
   }
-  if (FLAGS_sdp_max_time_s > 0.0) {
-    sdp_options.sdp.max_time_seconds = FLAGS_sdp_max_time_s;
-  }
-  if (FLAGS_fallback_starts >= 0) {
-    sdp_options.fallback_random_starts = FLAGS_fallback_starts;
-  }
-  if (!sdp_options.IsValid(&error)) return Fail("bad flag value: " + error);
   SdpIkProblem sdp_ik(&skeleton, sdp_options);
   LocalIkSolver::Options options;
   if (!LocalMethodFromString(FLAGS_local_method, &options.method)) {
@@ -222,12 +206,19 @@ int Run() {
       result.cost_mm = summary.cost_mm;
       result.objective_f_mm2 = summary.objective_f_mm2;
       result.status = SdpIkProblem::StatusToString(summary.status);
-      result.numbers = {{"sdp_objective", summary.sdp_objective},
-                        {"length_scale_mm", summary.length_scale_mm},
-                        {"lower_bound_mm2", summary.lower_bound_mm2},
-                        {"gap_mm2", summary.gap_mm2},
-                        {"gap_tolerance_mm2", summary.gap_tolerance_mm2}};
-      result.flags = {{"certified", summary.certified}};
+      result.numbers = {
+          {"sdp_objective", summary.sdp_objective},
+          {"length_scale_mm", summary.length_scale_mm},
+          {"lower_bound_mm2", summary.lower_bound_mm2},
+          {"gap_mm2", summary.gap_mm2},
+          {"gap_tolerance_mm2", summary.gap_tolerance_mm2},
+          {"sdp_early_stop_iterations", summary.sdp_early_stop_iterations}};
+      // After an early stop sdp_objective is that iterate's, not the
+      // relaxation's optimum (--sdp_early_stop=none for that).
+      result.flags = {
+          {"certified", summary.certified},
+          {"sdp_converged", summary.sdp_summary.termination_type ==
+                                sdp::TerminationType::kConvergence}};
       result.timings_ms = {{"relaxation", summary.relaxation_ms},
                            {"sdp", summary.sdp_ms},
                            {"rounding", summary.rounding_ms},

@@ -3,6 +3,7 @@
 add_executable(ik_tool ${CMAKE_CURRENT_LIST_DIR}/ik_tool.cc
                        ${CMAKE_CURRENT_LIST_DIR}/ik_output.cc
                        ${CMAKE_CURRENT_LIST_DIR}/ik_sequence.cc
+                       ${CMAKE_CURRENT_LIST_DIR}/sdp_ik_flags.cc
                        ${CMAKE_CURRENT_LIST_DIR}/svg.cc)
 target_link_libraries(ik_tool PRIVATE ceres_ik gflags nlohmann_json::nlohmann_json)
 install(TARGETS ik_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -18,6 +19,7 @@ endif()
 # ik_bench: the paper's experiments and the issue-4 comparisons.
 if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/svg.cc)
   add_executable(ik_bench ${CMAKE_CURRENT_LIST_DIR}/ik_bench.cc
+                          ${CMAKE_CURRENT_LIST_DIR}/sdp_ik_flags.cc
                           ${CMAKE_CURRENT_LIST_DIR}/svg.cc)
   target_link_libraries(ik_bench PRIVATE ceres_ik gflags)
 endif()

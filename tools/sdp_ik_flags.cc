@@ -1,0 +1,71 @@
+#include "tools/sdp_ik_flags.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <sstream>
+#include <vector>
+
+#include "gflags/gflags.h"
+
+DEFINE_string(rotation_cuts, "root",
+              "sdp_ik: conv(SO(3)) cuts on none, the root or all frames.");
+DEFINE_double(sdp_max_time_s, -1.0,
+              "sdp_ik: time limit of the SDP stage in seconds (default: "
+              "SdpIkProblem's).");
+DEFINE_int32(sdp_max_iterations, -1,
+             "sdp_ik: limit of the SDP stage on inner iterations (default: "
+             "the solver's); unlike the time limit, the result then does not "
+             "depend on the machine's load.");
+DEFINE_string(sdp_early_stop, "",
+              "sdp_ik: inner iterations (ascending, comma separated) at which "
+              "the SDP's iterate is rounded and refined, stopping the SDP on "
+              "an exact fit; 'none' runs the SDP to convergence (default: "
+              "SdpIkProblem's, 4,16,64).");
+DEFINE_int32(fallback_starts, -1,
+             "sdp_ik: seeded starts refined when the certificate fails "
+             "(default: SdpIkProblem's).");
+
+namespace ceres_ik {
+
+bool ApplySdpIkFlags(SdpIkProblem::Options* options, std::string* error) {
+  if (!RotationCutsFromString(FLAGS_rotation_cuts,
+                              &options->relaxation.rotation_cuts)) {
+    *error = "--rotation_cuts must be none, root or all (got '" +
+             FLAGS_rotation_cuts + "')";
+    return false;
+  }
+  if (FLAGS_sdp_max_time_s > 0.0) {
+    options->sdp.max_time_seconds = FLAGS_sdp_max_time_s;
+  }
+  if (FLAGS_sdp_max_iterations > 0) {
+    options->sdp.max_iterations = FLAGS_sdp_max_iterations;
+  }
+  if (FLAGS_fallback_starts >= 0) {
+    options->fallback_random_starts = FLAGS_fallback_starts;
+  }
+  if (FLAGS_sdp_early_stop == "none") {
+    options->early_stop_iterations.clear();
+  } else if (!FLAGS_sdp_early_stop.empty()) {
+    std::vector<int> stops;
+    std::stringstream list(FLAGS_sdp_early_stop);
+    std::string item;
+    while (std::getline(list, item, ',')) {
+      char* end = nullptr;
+      errno = 0;
+      const long value = std::strtol(item.c_str(), &end, 10);
+      if (item.empty() || *end != '\0' || errno != 0 || value < 1 ||
+          value > 1000000000 || (!stops.empty() && value <= stops.back())) {
+        *error =
+            "--sdp_early_stop must be 'none' or ascending positive "
+            "integers separated by commas (got '" +
+            FLAGS_sdp_early_stop + "')";
+        return false;
+      }
+      stops.push_back(static_cast<int>(value));
+    }
+    options->early_stop_iterations = stops;
+  }
+  return options->IsValid(error);
+}
+
+}  // namespace ceres_ik
