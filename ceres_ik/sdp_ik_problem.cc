@@ -80,6 +80,11 @@ bool SdpIkProblem::Options::IsValid(std::string* error) const {
       return false;
     }
   }
+  if (!(refinement_penalty_relative > 0.0) ||
+      !std::isfinite(refinement_penalty_relative)) {
+    *error = "refinement_penalty_relative must be finite and > 0";
+    return false;
+  }
   if (max_refinement_iterations <= 0) {
     *error = "max_refinement_iterations must be > 0";
     return false;
@@ -146,6 +151,7 @@ class Refiner {
     hard_.max_iterations = options.max_refinement_iterations;
     soft_ = hard_;
     soft_.hard_limits = false;
+    soft_.limit_weight = options.refinement_penalty_relative * scale2_;
   }
 
   // f - d within `fraction` of the certificate's tolerance, d the current
@@ -157,23 +163,21 @@ class Refiner {
   }
 
   // Refines `start` and records its refined cost in
-  // summary->candidates[index]. Ceres' projected steps stall where the
-  // optimum lies on a limit (measured on hand-end poses: 0.01-0.05 mm from
-  // an exact fit, "parameter tolerance reached"); then a second try runs
-  // with the limits as the eq. (16) penalty and, from that pose wrapped into
-  // the limits, bounded again. A stall inside the tolerance is retried too:
-  // on CMU frames (L about 1 m) the tolerance allows 0.02 mm RMS where an
-  // exact fit exists.
+  // summary->candidates[index]. First path: Levenberg-Marquardt on eq. (16)
+  // with the limit penalty raised in three steps (continuation), then the
+  // pose wrapped into the limits and polished with the angles bounded.
+  // Second path, when the first misses the certificate by more than a
+  // thousandth of its tolerance: bounded LM from `start`; the better is
+  // kept. Bounded LM alone (Ceres' projected steps) stalls where a limit
+  // is active: from rounded hand-end iterates it stopped at 1-37 mm on
+  // "parameter tolerance" where the penalty path reached 1e-10 mm, and the
+  // continuation keeps the penalty path from ending outside the limits, 0.3
+  // mm away, which the clamp would undo (docs/sdp_ik.md Sec. 5).
   void Refine(const Pose& start, size_t index) {
-    Pose candidate = start;
-    LocalIkSolver::Summary local_summary;
-    LocalIkSolver::Solve(hard_, skeleton_, observations_, &candidate,
-                         &local_summary);
+    Pose candidate = PenaltyPath(start);
     if (!WithinGap(candidate, 1e-3)) {
       Pose second = start;
-      LocalIkSolver::Solve(soft_, skeleton_, observations_, &second,
-                           &local_summary);
-      WrapPoseIntoLimits(skeleton_, &second);
+      LocalIkSolver::Summary local_summary;
       LocalIkSolver::Solve(hard_, skeleton_, observations_, &second,
                            &local_summary);
       if (ObjectiveF(skeleton_, observations_, second) <
@@ -194,6 +198,20 @@ class Refiner {
   const Pose& best() const { return best_; }
 
  private:
+  Pose PenaltyPath(Pose pose) const {
+    LocalIkSolver::Summary local_summary;
+    LocalIkSolver::Options soft = soft_;
+    for (int step = 0; step < 3; ++step) {
+      LocalIkSolver::Solve(soft, skeleton_, observations_, &pose,
+                           &local_summary);
+      soft.limit_weight *= 100.0;
+    }
+    WrapPoseIntoLimits(skeleton_, &pose);
+    LocalIkSolver::Solve(hard_, skeleton_, observations_, &pose,
+                         &local_summary);
+    return pose;
+  }
+
   const Skeleton& skeleton_;
   const Observations& observations_;
   const SdpIkProblem::Options& options_;
@@ -308,7 +326,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   // 0 bounds it below and an exact fit certifies itself. At each of
   // options.early_stop_iterations the SDP's iterate is rounded and its best
   // candidate refined; once that is within a thousandth of the tolerance of
-  // 0, the SDP stops there (docs/sdp_ik.md Sec. 4).
+  // 0, the SDP stops there (docs/sdp_ik.md Sec. 3.1).
   summary->lower_bound_mm2 = 0.0;
   Refiner refiner(*skeleton_, observations, options_,
                   relaxation_.length_scale_mm(), summary);

@@ -57,7 +57,7 @@ class SdpIkProblem {
     // Warm-start the SDP from the previous Solve (same skeleton and
     // observed joints).
     bool warm_start = true;
-    // Early stops (docs/sdp_ik.md Sec. 4): after these many inner iterations
+    // Early stops (docs/sdp_ik.md Sec. 3.1): after these many inner iterations
     // of the SDP (ascending), its iterate is rounded and the best candidate
     // refined; when that is an exact fit (f within a thousandth of the
     // certificate's tolerance of 0, which bounds f below) the SDP stops
@@ -67,10 +67,16 @@ class SdpIkProblem {
     // within a thousandth of the certificate's tolerance (true), or only the
     // one with the lowest rounded cost (false).
     bool refine_all_candidates = true;
-    // The refinement: Levenberg-Marquardt on eq. (16) with the angles also
+    // The refinement (docs/sdp_ik.md Sec. 5): Levenberg-Marquardt on
+    // eq. (16) with penalty weight lambda = refinement_penalty_relative * L^2
+    // per rad^2 (L the relaxation's length scale: 105 mm^2 / rad^2 on the
+    // hand, about the paper's 100), raised 100x twice, then the angles
     // bounded to their limits, so the result satisfies them exactly.
-    double limit_weight = 100.0;          // lambda, mm^2 / rad^2, >= 0.
-    int max_refinement_iterations = 100;  // > 0.
+    double refinement_penalty_relative = 3e-3;  // > 0.
+    int max_refinement_iterations = 100;        // Per LM solve, > 0.
+    // lambda of eq. (16) in the problem AddToProblem builds (mm^2 / rad^2,
+    // >= 0; inside the limits the penalty is 0).
+    double limit_weight = 100.0;
     // When the certificate fails (relaxation not tight, or a rounding that
     // refines into a local minimum), also refine up to this many seeded
     // starts, in turn: the best pose so far with one joint near the
