@@ -1,8 +1,15 @@
 # sdp/: a general low-rank (Burer-Monteiro) SDP solver. Needs Eigen and the
 # logging header only; knows nothing about skeletons.
-file(GLOB CERES_IK_SDP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+# Public headers: sdp/*.h. Implementation: sdp/*.cc and sdp/internal/*.{h,cc}
+# (namespace ceres_ik::sdp::internal); of the internal headers only
+# logging.h is installed, as before (the one logging header, used by ceres_ik/).
+file(GLOB CERES_IK_SDP_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/internal/*.cc)
 file(GLOB CERES_IK_SDP_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
-add_library(ceres_ik_sdp ${CERES_IK_SDP_SOURCES} ${CERES_IK_SDP_HEADERS})
+file(GLOB CERES_IK_SDP_INTERNAL_HEADERS CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/internal/*.h)
+add_library(ceres_ik_sdp ${CERES_IK_SDP_SOURCES} ${CERES_IK_SDP_HEADERS}
+  ${CERES_IK_SDP_INTERNAL_HEADERS})
 add_library(CeresIk::sdp ALIAS ceres_ik_sdp)
 set_target_properties(ceres_ik_sdp PROPERTIES EXPORT_NAME sdp LINKER_LANGUAGE CXX)
 target_include_directories(ceres_ik_sdp PUBLIC

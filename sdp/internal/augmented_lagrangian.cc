@@ -1,0 +1,186 @@
+// Model's evaluation functions: the augmented Lagrangian (eq. 4), its
+// gradient and Hessian pieces, and the manifold operations (manifold.h) over
+// the whole factor vector.
+#include "sdp/internal/manifold.h"
+#include "sdp/internal/model.h"
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+
+void Model::Forward(const Eigen::VectorXd& x, double* obj,
+                    Eigen::VectorXd* ax) const {
+  *obj = 0.0;
+  ax->setZero(num_alm());
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    const auto Yk = Y(x, static_cast<int>(k));
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      const int r = b.prow[p], c = b.pcol[p];
+      double d = Yk.row(r).dot(Yk.row(c));
+      if (r != c) d *= 2.0;
+      *obj += b.pc[p] * d;
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        (*ax)(b.cidx[q]) += b.cval[q] * d;
+      }
+    }
+  }
+}
+
+void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
+                     Eigen::VectorXd* grad) const {
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    const auto Yk = Y(x, static_cast<int>(k));
+    Eigen::Map<RowMatrix> Gk(grad->data() + b.offset, b.n, b.rank);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      double coef = b.pc[p];
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        coef -= lambda(b.cidx[q]) * b.cval[q];
+      }
+      if (coef == 0.0) continue;
+      const int r = b.prow[p], c = b.pcol[p];
+      Gk.row(r) += (2.0 * coef) * Yk.row(c);
+      if (r != c) Gk.row(c) += (2.0 * coef) * Yk.row(r);
+    }
+  }
+}
+
+void Model::Coefficients(const Eigen::VectorXd& lambda,
+                         std::vector<std::vector<double>>* coef) const {
+  coef->resize(blocks_.size());
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    const int np = static_cast<int>(b.prow.size());
+    (*coef)[k].resize(np);
+    for (int p = 0; p < np; ++p) {
+      double c = b.pc[p];
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        c -= lambda(b.cidx[q]) * b.cval[q];
+      }
+      (*coef)[k][p] = c;
+    }
+  }
+}
+
+void Model::ApplyCoefficients(const std::vector<std::vector<double>>& coef,
+                              const Eigen::VectorXd& z,
+                              Eigen::VectorXd* out) const {
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    const auto Zk = Y(z, static_cast<int>(k));
+    Eigen::Map<RowMatrix> Ok(out->data() + b.offset, b.n, b.rank);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      const double c = 2.0 * coef[k][p];
+      if (c == 0.0) continue;
+      const int r = b.prow[p], cc = b.pcol[p];
+      Ok.row(r) += c * Zk.row(cc);
+      if (r != cc) Ok.row(cc) += c * Zk.row(r);
+    }
+  }
+}
+
+void Model::LinearizedA(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                        Eigen::VectorXd* delta) const {
+  delta->setZero(num_alm());
+  if (num_alm() == 0) return;
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    if (b.cidx.empty()) continue;
+    const auto Yk = Y(x, static_cast<int>(k));
+    const auto Uk = Y(u, static_cast<int>(k));
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      if (b.pstart[p] == b.pstart[p + 1]) continue;
+      const int r = b.prow[p], c = b.pcol[p];
+      const double d =
+          r == c ? 2.0 * Yk.row(r).dot(Uk.row(r))
+                 : 2.0 * (Yk.row(r).dot(Uk.row(c)) + Uk.row(r).dot(Yk.row(c)));
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        (*delta)(b.cidx[q]) += b.cval[q] * d;
+      }
+    }
+  }
+}
+
+void Model::ApplyConstraints(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
+                             Eigen::VectorXd* out) const {
+  if (num_alm() == 0) return;
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    if (b.cidx.empty()) continue;
+    const auto Yk = Y(x, static_cast<int>(k));
+    Eigen::Map<RowMatrix> Ok(out->data() + b.offset, b.n, b.rank);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      double c = 0.0;
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        c += w(b.cidx[q]) * b.cval[q];
+      }
+      if (c == 0.0) continue;
+      c *= 2.0;
+      const int r = b.prow[p], cc = b.pcol[p];
+      Ok.row(r) += c * Yk.row(cc);
+      if (r != cc) Ok.row(cc) += c * Yk.row(r);
+    }
+  }
+}
+
+double Model::Evaluate(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                       double sigma, Eigen::VectorXd* grad,
+                       Eigen::VectorXd* residual) const {
+  double obj;
+  Forward(x, &obj, residual);
+  *residual -= b_;
+  const double f =
+      obj - y.dot(*residual) + 0.5 * sigma * residual->squaredNorm();
+  if (grad != nullptr) {
+    const Eigen::VectorXd lambda = y - sigma * (*residual);
+    grad->setZero(num_vars_);
+    Backward(x, lambda, grad);
+  }
+  return f;
+}
+
+void Model::Weingarten(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
+                       std::vector<std::vector<Eigen::MatrixXd>>* m) const {
+  m->assign(blocks_.size(), {});
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    NormalMultipliers(blocks_[k], Y(x, static_cast<int>(k)),
+                      Y(g, static_cast<int>(k)), &(*m)[k]);
+  }
+}
+
+void Model::ApplyWeingarten(const std::vector<std::vector<Eigen::MatrixXd>>& m,
+                            const Eigen::VectorXd& u,
+                            Eigen::VectorXd* out) const {
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    if (b.groups.empty()) continue;
+    ApplyWeingartenBlock(b, m[k], Y(u, static_cast<int>(k)),
+                         Y(*out, static_cast<int>(k)));
+  }
+}
+
+void Model::Project(const Eigen::VectorXd& x, Eigen::VectorXd* v) const {
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    if (b.groups.empty() && b.lin.size() == 0) continue;
+    ProjectToTangent(b, Y(x, static_cast<int>(k)), Y(*v, static_cast<int>(k)));
+  }
+}
+
+void Model::Retract(Eigen::VectorXd* x) const {
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    if (b.groups.empty() && b.lin.size() == 0) continue;
+    RetractBlock(b, Y(*x, static_cast<int>(k)));
+  }
+}
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik

@@ -1,0 +1,472 @@
+// Model::Build: compiles a Problem into blocks, row groups kept by the
+// manifold and scaled ALM constraints (docs/sdp_solver.md Sec. 1-3.1).
+#include "sdp/internal/model.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <tuple>
+#include <utility>
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+
+namespace {
+
+// +1 if A (merged triplets, all blocks) is PSD, -1 if NSD, 0 otherwise or
+// when too large to check densely. A constraint <A, X> = 0 with a
+// semidefinite A (gpp*: <J, X> = 0, i.e. Y^T e = 0) forces A X = 0: like a
+// hinge axis its gradient vanishes on the feasible set, and any multiplier
+// beyond the optimal one in the direction that adds a PSD term to S is dual
+// optimal (docs/sdp_solver.md Sec. 3.1).
+int SemidefiniteSign(const MergedEntries& merged) {
+  if (merged.empty()) return 0;
+  // Rows touched per block, and the sign of the diagonal.
+  std::map<int, std::map<int, int>> rows;  // block -> row -> local index
+  std::map<std::pair<int, int>, double> diag;
+  int sign = 0;
+  for (const auto& kv : merged) {
+    const int k = std::get<0>(kv.first), r = std::get<1>(kv.first),
+              c = std::get<2>(kv.first);
+    if (r == c && kv.second != 0.0) {
+      const int s = kv.second > 0.0 ? 1 : -1;
+      if (sign != 0 && s != sign) return 0;
+      sign = s;
+      diag[{k, r}] = kv.second;
+    }
+    rows[k].emplace(r, 0);
+    rows[k].emplace(c, 0);
+  }
+  if (sign == 0) return 0;
+  for (const auto& kv : merged) {
+    const int k = std::get<0>(kv.first), r = std::get<1>(kv.first),
+              c = std::get<2>(kv.first);
+    // An off-diagonal entry next to a zero diagonal: indefinite.
+    if (r != c && kv.second != 0.0 &&
+        (!diag.count({k, r}) || !diag.count({k, c})))
+      return 0;
+  }
+  for (auto& kr : rows) {
+    const int nk = static_cast<int>(kr.second.size());
+    if (nk > kMaxLeastSquaresBlock) return 0;
+    int idx = 0;
+    for (auto& rv : kr.second) rv.second = idx++;
+    if (nk == 1) continue;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nk, nk);
+    for (const auto& kv : merged) {
+      if (std::get<0>(kv.first) != kr.first) continue;
+      const int a = kr.second.at(std::get<1>(kv.first));
+      const int b = kr.second.at(std::get<2>(kv.first));
+      A(a, b) = A(b, a) = sign * kv.second;
+    }
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                   A, Eigen::EigenvaluesOnly)
+                                   .eigenvalues();
+    if (ev(0) < -1e-12 * std::max(1.0, ev(nk - 1)) * nk) return 0;
+  }
+  return sign;
+}
+
+}  // namespace
+
+// A constraint <A, X> = b with A supported on one off-diagonal block
+// X_PQ between two identity groups of the same scale t is a boundary
+// constraint when b equals the largest value <A, X> can take on the
+// manifold, 2 t ||M||_* (M the P x Q part of A; ||Y_P Y_Q^T||_2 <= t). Then
+// h = <A, X> - b <= 0 holds for every factor, h = 0 means Y_P^T u = Y_Q^T v
+// (linear in Y, e.g. a hinge axis), and grad h = 0 on the feasible set: the
+// quadratic penalty alone restores feasibility only like |h|^(3/2), while
+// the multiplier term -y h with y > 0 is a quadratic well around it. Any
+// y >= max(0, y*) is optimal for such a constraint (adding delta > 0 to y
+// adds delta * w w^T >= 0 to S after the group multipliers absorb the
+// diagonal part), so the solver may start its multiplier high.
+bool Model::IsBoundaryConstraint(const MergedEntries& merged,
+                                 double rhs) const {
+  if (merged.empty() || !(rhs > 0.0)) return false;
+  const int k = std::get<0>(merged.begin()->first);
+  const Block& blk = blocks_[k];
+  if (blk.diagonal) return false;
+  int gp = -1, gq = -1;
+  for (const auto& kv : merged) {
+    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
+    if (std::get<0>(kv.first) != k || r == c) return false;
+    int a = blk.row_group[r], b = blk.row_group[c];
+    if (a < 0 || b < 0 || a == b) return false;
+    if (gp < 0) {
+      gp = a;
+      gq = b;
+    }
+    if (!((a == gp && b == gq) || (a == gq && b == gp))) return false;
+  }
+  const Group& P = blk.groups[gp];
+  const Group& Q = blk.groups[gq];
+  if (P.trace || Q.trace || P.scale != Q.scale) return false;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(P.size, Q.size);
+  for (const auto& kv : merged) {
+    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
+    if (blk.row_group[r] == gp) {
+      M(r - P.start, c - Q.start) += kv.second;
+    } else {
+      M(c - P.start, r - Q.start) += kv.second;
+    }
+  }
+  const double nuclear =
+      Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues().sum();
+  return rhs >= 2.0 * P.scale * nuclear * (1.0 - 1e-9);
+}
+// A semidefinite <A, X> = 0 on one PSD block with rank-one A = s a a^T
+// means a^T Y = 0: linear in Y, so the manifold keeps it exactly (Block::lin)
+// when the block's other manifold rows are single-row spheres (gpp*:
+// diag(X) = 1, <J, X> = 0). The constraint stays in the augmented
+// Lagrangian for its multiplier (its residual is then ~1e-16).
+void Model::SetLinearConstraint(const MergedEntries& merged) {
+  const int k = std::get<0>(merged.begin()->first);
+  Block& blk = blocks_[k];
+  if (blk.diagonal || blk.lin.size() > 0 || blk.n > kMaxLeastSquaresBlock)
+    return;
+  for (const Group& g : blk.groups)
+    if (g.trace || g.size != 1) return;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(blk.n, blk.n);
+  for (const auto& kv : merged) {
+    if (std::get<0>(kv.first) != k) return;
+    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
+    A(r, c) = A(c, r) = kv.second;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::VectorXd& ev = es.eigenvalues();
+  // The eigenvalue of largest magnitude, the others ~0.
+  const int top = std::fabs(ev(0)) > std::fabs(ev(blk.n - 1)) ? 0 : blk.n - 1;
+  const double big = std::fabs(ev(top));
+  if (!(big > 0.0)) return;
+  for (int i = 0; i < blk.n; ++i)
+    if (i != top && std::fabs(ev(i)) > 1e-12 * big * blk.n) return;
+  blk.lin = es.eigenvectors().col(top).normalized();
+}
+
+// LP variables whose constraint column is far from unit norm after the row
+// scaling (arch0: a slack with coefficient 1 in a row whose PSD entries
+// reach 4900, i.e. 2e-4 scaled) are rescaled, x_j = s_j x'_j with s_j =
+// 1 / ||column j||, so that the squared-slack factor v'_j = sqrt(x'_j) is
+// O(1) like the PSD factors. Columns with norms in [0.1, 10] are left alone.
+void Model::ScaleLpColumns(Block* blk) {
+  if (!blk->diagonal) return;
+  const int np = static_cast<int>(blk->prow.size());
+  std::vector<double> s(blk->n, 1.0);
+  bool any = false;
+  for (int p = 0; p < np; ++p) {
+    double n2 = 0.0;
+    for (int q = blk->pstart[p]; q < blk->pstart[p + 1]; ++q)
+      n2 += blk->cval[q] * blk->cval[q];
+    if (!(n2 > 0.0)) continue;
+    const double nrm = std::sqrt(n2);
+    if (nrm >= 0.1 && nrm <= 10.0) continue;
+    const double sj = 1.0 / nrm;
+    s[blk->prow[p]] = sj;
+    blk->pc[p] *= sj;
+    for (int q = blk->pstart[p]; q < blk->pstart[p + 1]; ++q)
+      blk->cval[q] *= sj;
+    any = true;
+  }
+  if (any) blk->var_scale = s;
+}
+
+// Identity sub-blocks written out as single-entry constraints (an SDPA
+// file of a problem with identity sub-blocks, docs/sdp_solver.md Sec. 1):
+// a maximal run of consecutive rows s..s+p-1 of a PSD block, each with a
+// constraint a X_ii = b (the same t = b / a > 0) and, for every pair, a
+// constraint v X_ij = 0, is the group X_I = t I_p (a scaled Stiefel
+// manifold). Runs of one row are left to the sphere detection below.
+void Model::DetectIdentityRuns(const Problem& problem) {
+  const int m = problem.num_constraints();
+  std::map<std::tuple<int, int, int>, int> zero;  // (block, i, j) -> constraint
+  std::map<std::pair<int, int>, int> diag;        // (block, i) -> constraint
+  for (int i = 0; i < m; ++i) {
+    const auto& e = problem.constraint_entries(i);
+    if (e.size() != 1 || e[0].value == 0.0) continue;
+    const Triplet& t = e[0];
+    if (blocks_[t.block].diagonal) continue;
+    if (t.row == t.col) {
+      if (problem.rhs(i) / t.value > 0.0)
+        diag.emplace(std::make_pair(t.block, t.row), i);
+    } else if (problem.rhs(i) == 0.0) {
+      zero.emplace(std::make_tuple(t.block, t.row, t.col), i);
+    }
+  }
+  if (zero.empty()) return;
+  auto scale_of = [&](int c) {
+    const Triplet& t = problem.constraint_entries(c)[0];
+    return problem.rhs(c) / t.value;
+  };
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    Block& blk = blocks_[k];
+    const int kk = static_cast<int>(k);
+    int s = 0;
+    while (s < blk.n) {
+      const auto ds = diag.find({kk, s});
+      if (blk.row_group[s] != -1 || ds == diag.end()) {
+        ++s;
+        continue;
+      }
+      const double t = scale_of(ds->second);
+      int end = s + 1;
+      while (end < blk.n && blk.row_group[end] == -1) {
+        const auto de = diag.find({kk, end});
+        if (de == diag.end() || scale_of(de->second) != t) break;
+        bool all = true;
+        for (int i = s; i < end && all; ++i)
+          all = zero.count(std::make_tuple(kk, i, end)) > 0;
+        if (!all) break;
+        ++end;
+      }
+      if (end - s < 2) {
+        ++s;
+        continue;
+      }
+      Group g;
+      g.start = s;
+      g.size = end - s;
+      g.scale = t;
+      const int gi = static_cast<int>(blk.groups.size());
+      for (int i = s; i < end; ++i) {
+        blk.row_group[i] = gi;
+        for (int j = i; j < end; ++j) {
+          const int c = i == j ? diag.at({kk, i}) : zero.at({kk, i, j});
+          Group::Entry en;
+          en.constraint = c;
+          en.u = i - s;
+          en.v = j - s;
+          en.coefficient = problem.constraint_entries(c)[0].value;
+          g.entries.push_back(en);
+          user_group_block_[c] = kk;
+          user_group_index_[c] = gi;
+        }
+      }
+      blk.groups.push_back(g);
+      num_manifold_constraints_ += g.size * (g.size + 1) / 2;
+      s = end;
+    }
+  }
+}
+
+bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
+  if (!problem.Validate(error)) return false;
+  sense_ = problem.sense() == Sense::kMinimize ? 1.0 : -1.0;
+  const int K = problem.num_blocks();
+  const int m = problem.num_constraints();
+  blocks_.assign(K, Block());
+  for (int k = 0; k < K; ++k) {
+    blocks_[k].n = problem.block_size(k);
+    blocks_[k].diagonal = problem.block_type(k) == BlockType::kDiagonal;
+    blocks_[k].row_group.assign(blocks_[k].n, -1);
+  }
+  // Identity sub-blocks given by the user.
+  const auto& subs = problem.identity_subblocks();
+  for (size_t s = 0; s < subs.size(); ++s) {
+    Group g;
+    g.start = subs[s].start;
+    g.size = subs[s].size;
+    g.scale = subs[s].scale;
+    g.subblock = static_cast<int>(s);
+    Block& blk = blocks_[subs[s].block];
+    for (int r = g.start; r < g.start + g.size; ++r) {
+      blk.row_group[r] = static_cast<int>(blk.groups.size());
+    }
+    blk.groups.push_back(g);
+    num_manifold_constraints_ += g.size * (g.size + 1) / 2;
+  }
+  user_group_block_.assign(m, -1);
+  user_group_index_.assign(m, -1);
+  DetectIdentityRuns(problem);
+  // Fixed diagonal entries a * X_jj = b (b / a > 0) become sphere rows.
+  for (int i = 0; i < m; ++i) {
+    const auto& e = problem.constraint_entries(i);
+    if (e.size() != 1 || e[0].row != e[0].col || e[0].value == 0.0) continue;
+    const double t = problem.rhs(i) / e[0].value;
+    if (!(t > 0.0)) continue;
+    Block& blk = blocks_[e[0].block];
+    if (blk.row_group[e[0].row] != -1) continue;
+    Group g;
+    g.start = e[0].row;
+    g.size = 1;
+    g.scale = t;
+    g.user_constraint = i;
+    g.coefficient = e[0].value;
+    blk.row_group[g.start] = static_cast<int>(blk.groups.size());
+    user_group_block_[i] = e[0].block;
+    user_group_index_[i] = static_cast<int>(blk.groups.size());
+    blk.groups.push_back(g);
+    ++num_manifold_constraints_;
+  }
+  // Trace constraints a * trace(X_k) = b (b / a > 0) on a PSD block
+  // without other manifold rows become the Frobenius sphere.
+  for (int i = 0; i < m; ++i) {
+    if (user_group_block_[i] != -1) continue;
+    const auto& e = problem.constraint_entries(i);
+    if (e.empty()) continue;
+    const int k = e[0].block;
+    Block& blk = blocks_[k];
+    if (blk.diagonal || !blk.groups.empty() ||
+        static_cast<int>(e.size()) != blk.n || blk.n < 2) {
+      continue;
+    }
+    std::vector<char> seen(blk.n, 0);
+    bool ok = true;
+    for (const Triplet& t : e) {
+      if (t.block != k || t.row != t.col || t.value != e[0].value ||
+          seen[t.row]) {
+        ok = false;
+        break;
+      }
+      seen[t.row] = 1;
+    }
+    const double t = problem.rhs(i) / e[0].value;
+    if (!ok || !(t > 0.0)) continue;
+    Group g;
+    g.start = 0;
+    g.size = blk.n;
+    g.scale = t;
+    g.trace = true;
+    g.user_constraint = i;
+    g.coefficient = e[0].value;
+    for (int r = 0; r < blk.n; ++r) blk.row_group[r] = 0;
+    user_group_block_[i] = k;
+    user_group_index_[i] = 0;
+    blk.groups.push_back(g);
+    ++num_manifold_constraints_;
+  }
+  // ALM constraints and scaling.
+  double bn2 = 0.0;
+  for (int i = 0; i < m; ++i) bn2 += problem.rhs(i) * problem.rhs(i);
+  for (const auto& s : subs) bn2 += s.size * s.scale * s.scale;
+  b_norm_ = std::sqrt(bn2);
+  std::vector<double> bvals;
+  std::vector<int> user_to_alm(m, -1);
+  for (int i = 0; i < m; ++i) {
+    if (user_group_block_[i] != -1) continue;
+    // Frobenius norm of A_i (off-diagonal triplets count twice).
+    MergedEntries merged;
+    for (const Triplet& t : problem.constraint_entries(i))
+      merged[{t.block, t.row, t.col}] += t.value;
+    double nrm2 = 0.0;
+    for (const auto& kv : merged) {
+      const bool offd = std::get<1>(kv.first) != std::get<2>(kv.first);
+      nrm2 += (offd ? 2.0 : 1.0) * kv.second * kv.second;
+    }
+    double a = nrm2 > 0.0 ? std::sqrt(nrm2) : 1.0;
+    // <A, X> = 0 with A semidefinite (SemidefiniteSign): a boundary
+    // constraint; stored with A NSD (a < 0 flips a PSD A) so that, as for
+    // IsBoundaryConstraint, h = <A, X> <= 0 on every factor.
+    const int sd_sign =
+        boundary && problem.rhs(i) == 0.0 ? SemidefiniteSign(merged) : 0;
+    if (sd_sign > 0) a = -a;
+    semidefinite_.push_back(sd_sign != 0);
+    if (sd_sign != 0) SetLinearConstraint(merged);
+    user_to_alm[i] = static_cast<int>(alm_user_.size());
+    alm_user_.push_back(i);
+    alm_scale_.push_back(a);
+    bvals.push_back(problem.rhs(i) / a);
+  }
+  b_ = Eigen::Map<Eigen::VectorXd>(bvals.data(), bvals.size());
+  // Objective scale.
+  MergedEntries cmerged;
+  for (const Triplet& t : problem.objective_entries())
+    cmerged[{t.block, t.row, t.col}] += t.value;
+  double c2 = 0.0;
+  c_max_ = 0.0;
+  for (const auto& kv : cmerged) {
+    const bool offd = std::get<1>(kv.first) != std::get<2>(kv.first);
+    c2 += (offd ? 2.0 : 1.0) * kv.second * kv.second;
+    c_max_ = std::max(c_max_, std::fabs(kv.second));
+  }
+  c_scale_ = c2 > 0.0 ? std::sqrt(c2) : 1.0;
+  // Positions per block.
+  struct Pos {
+    double c = 0.0;
+    std::vector<std::pair<int, double>> cons;
+  };
+  std::vector<std::map<std::pair<int, int>, Pos>> pos(K);
+  for (const auto& kv : cmerged) {
+    pos[std::get<0>(kv.first)][{std::get<1>(kv.first), std::get<2>(kv.first)}]
+        .c += sense_ * kv.second / c_scale_;
+  }
+  block_m_.assign(K, 0);
+  for (int j = 0; j < num_alm(); ++j) {
+    const int i = alm_user_[j];
+    MergedEntries merged;
+    for (const Triplet& t : problem.constraint_entries(i))
+      merged[{t.block, t.row, t.col}] += t.value;
+    std::vector<char> touched(K, 0);
+    bool diag_positive = !merged.empty();
+    double vmax = 0.0;
+    for (const auto& kv : merged) {
+      const int k = std::get<0>(kv.first);
+      const double v = kv.second / alm_scale_[j];
+      pos[k][{std::get<1>(kv.first), std::get<2>(kv.first)}].cons.emplace_back(
+          j, v);
+      touched[k] = 1;
+      if (std::get<1>(kv.first) != std::get<2>(kv.first) || !(v > 0.0))
+        diag_positive = false;
+      vmax = std::max(vmax, v);
+    }
+    for (int k = 0; k < K; ++k) block_m_[k] += touched[k];
+    boundary_.push_back(
+        boundary &&
+        (semidefinite_[j] || IsBoundaryConstraint(merged, problem.rhs(i))));
+    if (diag_positive) {
+      trace_cons_.push_back(j);
+      trace_weight_.push_back(1.0 / vmax);
+    }
+  }
+  for (int k = 0; k < K; ++k) {
+    Block& blk = blocks_[k];
+    blk.pstart.push_back(0);
+    for (const auto& kv : pos[k]) {
+      blk.prow.push_back(kv.first.first);
+      blk.pcol.push_back(kv.first.second);
+      blk.pc.push_back(kv.second.c);
+      for (const auto& cv : kv.second.cons) {
+        blk.cidx.push_back(cv.first);
+        blk.cval.push_back(cv.second);
+      }
+      blk.pstart.push_back(static_cast<int>(blk.cidx.size()));
+    }
+    block_m_[k] += static_cast<int>(blk.groups.size());
+    num_groups_ += static_cast<int>(blk.groups.size());
+    ScaleLpColumns(&blk);
+  }
+  for (char c : boundary_) num_boundary_ += c;
+  trace_bound_.assign(K, std::numeric_limits<double>::infinity());
+  trace_bound_inferred_.assign(K, 0);
+  for (int k = 0; k < K; ++k) {
+    const Block& blk = blocks_[k];
+    double fixed = 0.0;
+    int covered = 0;
+    for (const Group& g : blk.groups) {
+      if (g.trace) {
+        fixed = g.scale;
+        covered = blk.n;
+        break;
+      }
+      fixed += g.scale * g.size;
+      covered += g.size;
+    }
+    if (covered == blk.n) trace_bound_[k] = fixed;
+    double tb = problem.trace_bound(k);
+    if (!blk.var_scale.empty() && std::isfinite(tb)) {
+      // trace(X') = sum_j x_j / s_j <= T / min_j s_j.
+      tb /= *std::min_element(blk.var_scale.begin(), blk.var_scale.end());
+    }
+    trace_bound_[k] = std::min(trace_bound_[k], tb);
+  }
+  BuildLeastSquaresDirection(false);
+  BuildLeastSquaresDirection(true);
+  return true;
+}
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik

@@ -1,0 +1,54 @@
+// Solver::Options::IsValid.
+#include <cmath>
+#include <string>
+
+#include "sdp/internal/logging.h"
+#include "sdp/solver.h"
+
+namespace ceres_ik {
+namespace sdp {
+
+bool Solver::Options::IsValid(std::string* error) const {
+  CHECK(error != nullptr);
+  auto fail = [error](const std::string& what) {
+    *error = "Solver::Options: " + what;
+    return false;
+  };
+  if (!(feasibility_tolerance > 0.0))
+    return fail("feasibility_tolerance must be > 0");
+  if (!(gap_tolerance > 0.0)) return fail("gap_tolerance must be > 0");
+  if (!(certificate_tolerance > 0.0))
+    return fail("certificate_tolerance must be > 0");
+  if (!(gradient_tolerance > 0.0))
+    return fail("gradient_tolerance must be > 0");
+  if (max_inner_iterations < 1)
+    return fail("max_inner_iterations must be >= 1");
+  if (lbfgs_memory < 1 || lbfgs_memory > 100)
+    return fail("lbfgs_memory must be in [1, 100]");
+  if (max_outer_iterations < 1)
+    return fail("max_outer_iterations must be >= 1");
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(max_time_seconds > 0.0)) return fail("max_time_seconds must be > 0");
+  if (initial_rank < 0)
+    return fail("initial_rank must be >= 0 (0 = automatic)");
+  if (rank_increment < 1) return fail("rank_increment must be >= 1");
+  if (max_rank < 0) return fail("max_rank must be >= 0 (0 = block size)");
+  if (max_rank > 0 && initial_rank > max_rank)
+    return fail("initial_rank must be <= max_rank");
+  if (initial_penalty < 0.0)
+    return fail("initial_penalty must be >= 0 (0 = automatic)");
+  if (!(penalty_growth > 1.0)) return fail("penalty_growth must be > 1");
+  if (!(max_penalty > 0.0)) return fail("max_penalty must be > 0");
+  if (!(boundary_multiplier >= 0.0) || !std::isfinite(boundary_multiplier))
+    return fail("boundary_multiplier must be finite and >= 0");
+  if (!(kkt_newton_infeasibility >= 0.0))
+    return fail("kkt_newton_infeasibility must be >= 0");
+  if (max_kkt_iterations < 1) return fail("max_kkt_iterations must be >= 1");
+  if (dense_eigen_max_size < 0)
+    return fail("dense_eigen_max_size must be >= 0");
+  if (verbosity < 0) return fail("verbosity must be >= 0");
+  return true;
+}
+
+}  // namespace sdp
+}  // namespace ceres_ik
