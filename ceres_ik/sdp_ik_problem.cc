@@ -73,6 +73,10 @@ bool SdpIkProblem::Options::IsValid(std::string* error) const {
     *error = "limit_weight must be finite and >= 0";
     return false;
   }
+  if (early_stop_redraws < 0) {
+    *error = "early_stop_redraws must be >= 0";
+    return false;
+  }
   for (size_t i = 0; i < early_stop_iterations.size(); ++i) {
     if (early_stop_iterations[i] < 1 ||
         (i > 0 && early_stop_iterations[i] <= early_stop_iterations[i - 1])) {
@@ -330,6 +334,9 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   summary->lower_bound_mm2 = 0.0;
   Refiner refiner(*skeleton_, observations, options_,
                   relaxation_.length_scale_mm(), summary);
+  const double scale2 =
+      relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
+  Random early_random(options_.seed + 1);
   auto checkpoint = [&](const sdp::Solution& iterate, int iterations) {
     Clock::time_point t = Clock::now();
     const std::vector<RoundedPose> rounded =
@@ -341,6 +348,29 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     if (order.empty()) return false;
     t = Clock::now();
     refiner.Refine(rounded[order.front()].pose, first + order.front());
+    // A near miss (f <= kNearMissRelative L^2, e.g. the CMU wrist flipped
+    // by 140 deg at 0.32 mm; far above any noisy all-joint fit's f) gets
+    // early_stop_redraws starts with one joint near the worst fit redrawn,
+    // as the fallback does, so that the SDP can stop here.
+    constexpr double kNearMissRelative = 1e-5;
+    for (int k = 0; k < options_.early_stop_redraws &&
+                    !refiner.WithinGap(refiner.best(), 1e-3) &&
+                    ObjectiveF(*skeleton_, observations, refiner.best()) <=
+                        kNearMissRelative * scale2;
+         ++k) {
+      Pose redrawn;
+      if (!RedrawJointNearWorstFit(*skeleton_, observations, refiner.best(), k,
+                                   &early_random, &redrawn)) {
+        break;
+      }
+      redrawn.world_t_root = relaxation_.OptimalRootTranslation(redrawn);
+      Candidate candidate;
+      candidate.method = RoundingMethod::kRandomStart;
+      candidate.sdp_iterations = iterations;
+      candidate.rounded_cost_mm = Cost15(*skeleton_, observations, redrawn);
+      summary->candidates.push_back(candidate);
+      refiner.Refine(redrawn, summary->candidates.size() - 1);
+    }
     summary->refinement_ms += MillisecondsSince(t);
     return refiner.WithinGap(refiner.best(), 1e-3);
   };
@@ -411,8 +441,6 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   summary->refinement_ms += MillisecondsSince(stage);
 
   // 5. Certificate; when it fails, the fallback starts, then certify again.
-  const double scale2 =
-      relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
   auto certify = [&]() {
     summary->cost_mm = Cost15(*skeleton_, observations, best);
     summary->objective_f_mm2 = ObjectiveF(*skeleton_, observations, best);

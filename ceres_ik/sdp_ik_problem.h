@@ -63,6 +63,10 @@ class SdpIkProblem {
     // certificate's tolerance of 0, which bounds f below) the SDP stops
     // there. Empty: the SDP always runs to convergence (as the paper).
     std::vector<int> early_stop_iterations = {4, 16, 64};
+    // At an early stop whose refined pose is a near miss (f <= 1e-5 L^2),
+    // this many more starts with one joint near the worst-fitted
+    // observation redrawn (as the fallback below) before the SDP goes on.
+    int early_stop_redraws = 3;
     // Refine the rounding candidates in order of rounded cost until f - d is
     // within a thousandth of the certificate's tolerance (true), or only the
     // one with the lowest rounded cost (false).
