@@ -172,6 +172,23 @@ class SolveRun {
   void FinalCertificate();
   void FillSummary();
   void FillSolution();
+  // Factors x and the multipliers y_ in user units (FillSolution and the
+  // `current` of the callbacks).
+  void UserSolution(const Eigen::VectorXd& x, Solution* out) const;
+
+  // Iteration callbacks (iteration_callback.h) at the iterate x (x_ after an
+  // outer iteration, the inner iterate otherwise); true when one asked to
+  // stop (termination_, message_ set).
+  bool InvokeCallbacks(bool outer_step, const Eigen::VectorXd& x);
+  // Calls InvokeCallbacks every callback_inner_interval inner iterations.
+  class InnerCallbacks : public internal::InnerObserver {
+   public:
+    explicit InnerCallbacks(SolveRun* run) : run_(run) {}
+    bool Continue(int iterations, const Eigen::VectorXd& x) override;
+
+   private:
+    SolveRun* run_;
+  };
 
   const Solver::Options& options_;
   const Problem& problem_;
@@ -223,6 +240,11 @@ class SolveRun {
   // Inner tolerance follows the infeasibility (loose early, tight late) and
   // carries over staircase levels.
   double inner_tol_ = 1e-3;
+  // cert_ was formed at the current (x_, y_).
+  bool cert_current_ = false;
+  // Summary::inner_iterations before the running inner solve.
+  int inner_before_ = 0;
+  InnerCallbacks inner_callbacks_{this};
 };
 
 void SolveRun::Run() {
@@ -432,6 +454,11 @@ Step SolveRun::RunLevel() {
        outer < options_.max_outer_iterations && step == Step::kContinue;
        ++outer) {
     step = OuterIteration(outer, &prev_infeas, &level);
+    if (step != Step::kStop && !options_.callbacks.empty() &&
+        InvokeCallbacks(true, x_)) {
+      done_ = true;
+      step = Step::kStop;
+    }
   }
   RecordLevel(&level, level_start);
   return step;
@@ -450,8 +477,15 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
   const double tol = model_.num_alm() == 0
                          ? grad_tol_level_
                          : std::max(grad_tol_level_, inner_tol_);
+  // Costs nothing without callbacks (no observer).
+  internal::InnerObserver* observer =
+      !options_.callbacks.empty() && options_.callback_inner_interval > 0
+          ? &inner_callbacks_
+          : nullptr;
+  inner_before_ = summary_->inner_iterations;
   const InnerResult ir =
-      inner_->Minimize(&x_, y_, sigma_, tol, budget, deadline_);
+      inner_->Minimize(&x_, y_, sigma_, tol, budget, deadline_, observer);
+  cert_current_ = false;
   summary_->inner_iterations += ir.iterations;
   level->inner_iterations += ir.iterations;
   ++summary_->outer_iterations;
@@ -463,6 +497,10 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
     return Step::kStop;
   }
   UpdatePrimal();
+  if (ir.stopped) {  // by a callback, at the iterate it saw
+    done_ = true;
+    return Step::kStop;
+  }
   // Not while the objective is ~0 and C >= 0: the trivial dual certifies
   // there without accurate multipliers, and the polished point (elsewhere
   // on the large optimal face of an exact IK fit) rounded worse in the CMU
@@ -573,6 +611,7 @@ bool SolveRun::EarlySaddle(int outer, bool kkt_converged,
     LOG(INFO) << "  early certificate: lambda_min " << le * model_.c_scale();
   if (early_hits_ < kEarlyEscapeHits) return false;
   cert_ = ce;
+  cert_current_ = true;
   return true;
 }
 
@@ -637,6 +676,7 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
     }
   }
   certificate_time_ += Seconds(tc, Clock::now());
+  cert_current_ = true;
   const double d = cert_.dual_bound;
   const double gap = RelativeGap(d);
   if (options_.verbosity >= 2) {
@@ -668,6 +708,7 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
     x_.swap(x_pre_kkt_);
     y_.swap(y_pre_kkt_);
     kkt_off_ = true;
+    cert_current_ = false;
     UpdatePrimal();
   }
   // Certificate nearly holds: solve more accurately.
@@ -791,6 +832,7 @@ bool SolveRun::EscapeSaddle() {
     LOG(INFO) << "  escape: alpha " << alpha << " L " << f0 << " -> "
               << model_.Evaluate(xt, y_, sigma_, nullptr, &res2);
   x_ = xt;
+  cert_current_ = false;
   grad_tol_level_ = options_.gradient_tolerance;
   trust_region_.ResetRadius();
   kkt_next_try_ = options_.kkt_newton_infeasibility;
@@ -798,8 +840,13 @@ bool SolveRun::EscapeSaddle() {
   return true;
 }
 
+// After a callback stop the certificate and bound are formed at the
+// returned point unless cert_ already is; otherwise (a limit, a failure)
+// only when none was formed.
 void SolveRun::FinalCertificate() {
-  if (!cert_.lambda_min.empty()) return;
+  const bool user_stop = termination_ == TerminationType::kUserSuccess ||
+                         termination_ == TerminationType::kUserFailure;
+  if (user_stop ? cert_current_ : !cert_.lambda_min.empty()) return;
   const Clock::time_point tc = Clock::now();
   cert_ = ComputeCertificate(model_, x_, y_, eig_options_);
   certificate_time_ += Seconds(tc, Clock::now());
@@ -828,43 +875,93 @@ void SolveRun::FillSummary() {
   summary_->certificate_time_seconds = certificate_time_;
 }
 
-void SolveRun::FillSolution() {
+void SolveRun::UserSolution(const Eigen::VectorXd& x, Solution* out) const {
   const int K = num_blocks_;
   const double cs = model_.c_scale(), sn = model_.sense();
-  solution_->factors.resize(K);
+  out->factors.resize(K);
   for (int k = 0; k < K; ++k) {
-    solution_->factors[k] = model_.Y(x_, k);
+    out->factors[k] = model_.Y(x, k);
     const std::vector<double>& vs = model_.block(k).var_scale;
     for (size_t j = 0; j < vs.size(); ++j)
-      solution_->factors[k].row(j) *= std::sqrt(vs[j]);
+      out->factors[k].row(j) *= std::sqrt(vs[j]);
   }
-  solution_->y = Eigen::VectorXd::Zero(num_constraints_);
+  out->y = Eigen::VectorXd::Zero(num_constraints_);
   for (int j = 0; j < model_.num_alm(); ++j) {
-    solution_->y(model_.alm_user(j)) = sn * y_(j) * cs / model_.alm_scale(j);
+    out->y(model_.alm_user(j)) = sn * y_(j) * cs / model_.alm_scale(j);
   }
-  auto lambdas = GroupMultipliers(model_, x_, y_);
+  auto lambdas = GroupMultipliers(model_, x, y_);
   if (zero_group_multipliers_) {
     for (auto& per_block : lambdas)
       for (Eigen::MatrixXd& L : per_block) L.setZero();
   }
-  solution_->subblock_multipliers.assign(problem_.identity_subblocks().size(),
-                                         Eigen::MatrixXd());
+  out->subblock_multipliers.assign(problem_.identity_subblocks().size(),
+                                   Eigen::MatrixXd());
   for (int k = 0; k < K; ++k) {
     const Block& b = model_.block(k);
     for (size_t gi = 0; gi < b.groups.size(); ++gi) {
       const Group& g = b.groups[gi];
       const Eigen::MatrixXd L = sn * cs * lambdas[k][gi];
       if (g.subblock >= 0) {
-        solution_->subblock_multipliers[g.subblock] = L;
+        out->subblock_multipliers[g.subblock] = L;
       } else if (!g.entries.empty()) {
         for (const Group::Entry& en : g.entries)
-          solution_->y(en.constraint) = L(en.u, en.v) / en.coefficient;
+          out->y(en.constraint) = L(en.u, en.v) / en.coefficient;
       } else {
-        solution_->y(g.user_constraint) = L(0, 0) / g.coefficient;
+        out->y(g.user_constraint) = L(0, 0) / g.coefficient;
       }
     }
   }
-  solution_->penalty = sigma_;
+  out->penalty = sigma_;
+}
+
+void SolveRun::FillSolution() { UserSolution(x_, solution_); }
+
+bool SolveRun::InvokeCallbacks(bool outer_step, const Eigen::VectorXd& x) {
+  IterationSummary it;
+  it.level = static_cast<int>(summary_->levels.size());
+  it.outer_iteration = summary_->outer_iterations;
+  it.inner_iterations = summary_->inner_iterations;
+  it.outer_step = outer_step;
+  double primal = primal_, infeas = infeas_;
+  if (!outer_step) {
+    Eigen::VectorXd residual;
+    model_.Forward(x, &primal, &residual);
+    residual -= model_.b();
+    infeas = UserInfeasibility(residual);
+  }
+  it.primal_objective = primal * model_.c_scale() * model_.sense();
+  it.infeasibility = infeas;
+  it.time_seconds = Seconds(t0_, Clock::now());
+  Solution current;
+  UserSolution(x, &current);
+  const int n = static_cast<int>(options_.callbacks.size());
+  for (int i = 0; i < n; ++i) {
+    const CallbackReturnType r = (*options_.callbacks[i])(it, current);
+    if (r == CallbackReturnType::kContinue) continue;
+    const bool success = r == CallbackReturnType::kTerminateSuccessfully;
+    termination_ =
+        success ? TerminationType::kUserSuccess : TerminationType::kUserFailure;
+    message_ =
+        std::string("IterationCallback ") + std::to_string(i) + " returned " +
+        (success ? "kTerminateSuccessfully" : "kAbort") + " after " +
+        std::to_string(it.inner_iterations) + " inner iterations" +
+        (outer_step ? " (outer step " + std::to_string(it.outer_iteration) + ")"
+                    : "");
+    return true;
+  }
+  return false;
+}
+
+bool SolveRun::InnerCallbacks::Continue(int iterations,
+                                        const Eigen::VectorXd& x) {
+  const int total = run_->inner_before_ + iterations;
+  if (total % run_->options_.callback_inner_interval != 0) return true;
+  // The counts the callbacks see include the running inner solve.
+  const int saved = run_->summary_->inner_iterations;
+  run_->summary_->inner_iterations = total;
+  const bool stop = run_->InvokeCallbacks(false, x);
+  run_->summary_->inner_iterations = saved;
+  return !stop;
 }
 
 }  // namespace

@@ -43,34 +43,12 @@
 #include <string>
 #include <vector>
 
+#include "sdp/iteration_callback.h"
 #include "sdp/problem.h"
+#include "sdp/solution.h"
 
 namespace ceres_ik {
 namespace sdp {
-
-// Primal factors and dual multipliers; input for a warm start, output of
-// Solve().
-struct Solution {
-  // Y_k: n_k x r_k for PSD blocks, n_k x 1 for diagonal blocks (x = Y.^2).
-  std::vector<Eigen::MatrixXd> factors;
-  // Multipliers of the m constraints of the Problem (its order).
-  Eigen::VectorXd y;
-  // Lambda_g (size x size) per Problem::identity_subblocks() entry.
-  std::vector<Eigen::MatrixXd> subblock_multipliers;
-  // Augmented-Lagrangian penalty sigma at exit (scaled problem units); a
-  // warm start continues with it.
-  double penalty = 0.0;
-
-  bool empty() const { return factors.empty(); }
-  // X_k as a dense matrix (Y Y^T, or Diagonal(Y.^2)). Only for small blocks
-  // or output; the solver never forms it.
-  Eigen::MatrixXd DenseBlock(const Problem& problem, int k) const;
-};
-
-// The certificate matrix S_k (eq. 6) in the problem's sign convention, both
-// triangles stored.
-Eigen::SparseMatrix<double> DualSlackBlock(const Problem& problem,
-                                           const Solution& solution, int k);
 
 enum class InnerSolverType {
   // L-BFGS when every constraint is kept by the manifold (no augmented
@@ -88,6 +66,8 @@ enum class TerminationType {
   kNoConvergence,     // iteration / time / rank limit reached first
   kNumericalFailure,  // NaN or a line search that could not make progress
   kInvalidProblem,    // Problem::Validate or Options::IsValid failed
+  kUserSuccess,       // an IterationCallback returned kTerminateSuccessfully
+  kUserFailure,       // an IterationCallback returned kAbort
 };
 const char* TerminationTypeToString(TerminationType type);
 bool StringToTerminationType(const std::string& s, TerminationType* type);
@@ -163,6 +143,14 @@ class Solver {
     // 0: silent; 1: one VLOG(1)-equivalent line per level; 2: per outer
     // iteration. Messages go to glog at INFO.
     int verbosity = 0;
+    // Called in order after every outer iteration that does not end the
+    // solve (iteration_callback.h); the first that does not return
+    // kContinue stops the solve (kUserSuccess / kUserFailure). Not owned,
+    // must not be null. Empty: no per-iteration cost.
+    std::vector<IterationCallback*> callbacks;
+    // Also call them after every N-th inner iteration (counted over the
+    // solve); 0 = only after outer iterations.
+    int callback_inner_interval = 0;
 
     bool IsValid(std::string* error) const;
   };
@@ -211,6 +199,7 @@ class Solver {
 
     std::string BriefReport() const;
     std::string FullReport() const;
+    // kConvergence, kNoConvergence or kUserSuccess (as in Ceres).
     bool IsSolutionUsable() const;
   };
 

@@ -47,6 +47,12 @@ bool Solver::Options::IsValid(std::string* error) const {
   if (dense_eigen_max_size < 0)
     return fail("dense_eigen_max_size must be >= 0");
   if (verbosity < 0) return fail("verbosity must be >= 0");
+  for (size_t i = 0; i < callbacks.size(); ++i) {
+    if (callbacks[i] == nullptr)
+      return fail("callbacks[" + std::to_string(i) + "] is null");
+  }
+  if (callback_inner_interval < 0)
+    return fail("callback_inner_interval must be >= 0");
   return true;
 }
 

@@ -21,6 +21,10 @@ const char* TerminationTypeToString(TerminationType type) {
       return "NUMERICAL_FAILURE";
     case TerminationType::kInvalidProblem:
       return "INVALID_PROBLEM";
+    case TerminationType::kUserSuccess:
+      return "USER_SUCCESS";
+    case TerminationType::kUserFailure:
+      return "USER_FAILURE";
   }
   return "UNKNOWN";
 }
@@ -40,7 +44,8 @@ const char* InnerSolverTypeToString(InnerSolverType type) {
 bool StringToTerminationType(const std::string& s, TerminationType* type) {
   for (TerminationType t :
        {TerminationType::kConvergence, TerminationType::kNoConvergence,
-        TerminationType::kNumericalFailure, TerminationType::kInvalidProblem}) {
+        TerminationType::kNumericalFailure, TerminationType::kInvalidProblem,
+        TerminationType::kUserSuccess, TerminationType::kUserFailure}) {
     if (s == TerminationTypeToString(t)) {
       *type = t;
       return true;
@@ -98,7 +103,8 @@ std::string Solver::Summary::FullReport() const {
 
 bool Solver::Summary::IsSolutionUsable() const {
   return termination_type == TerminationType::kConvergence ||
-         termination_type == TerminationType::kNoConvergence;
+         termination_type == TerminationType::kNoConvergence ||
+         termination_type == TerminationType::kUserSuccess;
 }
 
 }  // namespace sdp

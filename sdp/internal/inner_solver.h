@@ -18,6 +18,16 @@ struct InnerResult {
   double gradient_norm = 0.0;  // Riemannian, at exit
   double value = 0.0;          // L at exit
   bool numerical_failure = false;
+  bool stopped = false;  // InnerObserver::Continue returned false
+};
+
+// Sees the iterate after every inner iteration (accepted or not); false
+// stops the inner solve at that iterate (InnerResult::stopped).
+class InnerObserver {
+ public:
+  virtual ~InnerObserver() = default;
+  // iterations: of this Minimize call so far (>= 1).
+  virtual bool Continue(int iterations, const Eigen::VectorXd& x) = 0;
 };
 
 class InnerSolver {
@@ -25,11 +35,12 @@ class InnerSolver {
   virtual ~InnerSolver() = default;
   // Iterates from *x until the Riemannian gradient norm is <= tolerance,
   // max_iterations steps were taken, the deadline passed, or no progress is
-  // possible at this accuracy; *x stays on the manifold.
+  // possible at this accuracy, or `observer` (may be null) said stop; *x
+  // stays on the manifold.
   virtual InnerResult Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
                                double sigma, double tolerance,
-                               int max_iterations,
-                               Clock::time_point deadline) = 0;
+                               int max_iterations, Clock::time_point deadline,
+                               InnerObserver* observer) = 0;
 };
 
 }  // namespace internal

@@ -12,7 +12,8 @@ namespace internal {
 InnerResult LbfgsSolver::Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
                                   double sigma, double tolerance,
                                   int max_iterations,
-                                  Clock::time_point deadline) {
+                                  Clock::time_point deadline,
+                                  InnerObserver* observer) {
   InnerResult res;
   Eigen::VectorXd g(model_.num_vars()), residual;
   double f = model_.Evaluate(*x, y, sigma, &g, &residual);
@@ -73,6 +74,10 @@ InnerResult LbfgsSolver::Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
         S.clear();
         Yv.clear();
         rho.clear();
+        if (observer != nullptr && !observer->Continue(res.iterations, *x)) {
+          res.stopped = true;
+          break;
+        }
         continue;
       }
       return res;  // no progress possible at this accuracy
@@ -100,6 +105,10 @@ InnerResult LbfgsSolver::Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
     x->swap(x_new);
     g.swap(g_new);
     f = f_new;
+    if (observer != nullptr && !observer->Continue(res.iterations, *x)) {
+      res.stopped = true;
+      break;
+    }
     if (stall >= 10) {
       res.gradient_norm = g.norm();
       res.value = f;

@@ -19,7 +19,8 @@ class LbfgsSolver : public InnerSolver {
 
   InnerResult Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
                        double sigma, double tolerance, int max_iterations,
-                       Clock::time_point deadline) override;
+                       Clock::time_point deadline,
+                       InnerObserver* observer) override;
 
  private:
   const Model& model_;

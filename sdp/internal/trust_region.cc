@@ -49,7 +49,8 @@ void TrustRegionSolver::TruncatedCg(const Eigen::VectorXd& g,
 InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
                                         const Eigen::VectorXd& y, double sigma,
                                         double tolerance, int max_iterations,
-                                        Clock::time_point deadline) {
+                                        Clock::time_point deadline,
+                                        InnerObserver* observer) {
   InnerResult res;
   const int nv = model_.num_vars();
   Eigen::VectorXd g(nv), residual, grad_e(nv);
@@ -93,6 +94,10 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     } else if (radius_ < 1e-14 * delta_bar) {
       res.gradient_norm = g.norm();
       return res;  // cannot make progress at this accuracy
+    }
+    if (observer != nullptr && !observer->Continue(res.iterations, *x)) {
+      res.stopped = true;
+      break;
     }
   }
   g = grad_e;

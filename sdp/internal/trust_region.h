@@ -24,7 +24,8 @@ class TrustRegionSolver : public InnerSolver {
   // next call).
   InnerResult Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
                        double sigma, double tolerance, int max_iterations,
-                       Clock::time_point deadline) override;
+                       Clock::time_point deadline,
+                       InnerObserver* observer) override;
 
   // Hessian-vector products so far, over all calls.
   long cg_iterations() const { return cg_iterations_; }

@@ -317,7 +317,8 @@ TEST(Solver, InvalidOptionsAndProblems) {
 TEST(Solver, EnumsRoundTrip) {
   for (TerminationType t :
        {TerminationType::kConvergence, TerminationType::kNoConvergence,
-        TerminationType::kNumericalFailure, TerminationType::kInvalidProblem}) {
+        TerminationType::kNumericalFailure, TerminationType::kInvalidProblem,
+        TerminationType::kUserSuccess, TerminationType::kUserFailure}) {
     TerminationType u;
     ASSERT_TRUE(StringToTerminationType(TerminationTypeToString(t), &u));
     EXPECT_EQ(t, u);
@@ -514,28 +515,40 @@ TEST(Solver, ExactIkFitCertifiesWithTrivialDual) {
   EXPECT_GE(sum.dual_bound, sum.primal_objective - kBoundRoundOff);
 }
 
-// Newton-KKT polish (docs/sdp_solver.md Sec. 3.2): diag(X) = 1 on the
-// manifold and X_01, X_02, X_12 fixed by ALM constraints to the Gram matrix
-// of three unit vectors in the plane, so X is the only feasible point and
-// the optimum is <C, X> in closed form. With the polish the solve must use
-// Newton steps and reach the same value and certificate as without.
-TEST(Solver, KktNewtonPolishReachesTheClosedFormOptimum) {
+// diag(X) = 1 on the manifold and X_01, X_02, X_12 fixed by ALM constraints
+// to the Gram matrix of three unit vectors in the plane, so X is the only
+// feasible point and the optimum (a minimisation) is <C, X> in closed form.
+struct ClosedFormProblem {
+  Problem problem;
+  double optimum = 0.0;
+};
+ClosedFormProblem PlanarGramProblem() {
   const double angle[3] = {0.0, 1.0, 2.5};
   const double c[3][3] = {{1.0, 0.3, -0.7}, {0.3, 2.0, 0.4}, {-0.7, 0.4, 0.5}};
-  Problem p;
+  ClosedFormProblem out;
+  Problem& p = out.problem;
   const int g = p.AddPsdBlock(3);
-  double expected = 0.0;
   for (int i = 0; i < 3; ++i) {
     p.SetFixedDiagonal(g, i, 1.0);
     for (int j = i; j < 3; ++j) {
       p.AddObjectiveEntry(g, i, j, c[i][j]);
       const double xij = std::cos(angle[i] - angle[j]);
-      expected += (i == j ? 1.0 : 2.0) * c[i][j] * xij;
+      out.optimum += (i == j ? 1.0 : 2.0) * c[i][j] * xij;
       if (i == j) continue;
       const int k = p.AddConstraint(2.0 * xij);  // <A, X> = 2 X_ij
       p.AddConstraintEntry(k, g, i, j, 1.0);
     }
   }
+  return out;
+}
+
+// Newton-KKT polish (docs/sdp_solver.md Sec. 3.2): with the polish the solve
+// must use Newton steps and reach the same value and certificate as
+// without.
+TEST(Solver, KktNewtonPolishReachesTheClosedFormOptimum) {
+  const ClosedFormProblem cf = PlanarGramProblem();
+  const Problem& p = cf.problem;
+  const double expected = cf.optimum;
   for (bool kkt : {false, true}) {
     SCOPED_TRACE(kkt ? "with the polish" : "without the polish");
     Solver::Options options;
@@ -550,6 +563,159 @@ TEST(Solver, KktNewtonPolishReachesTheClosedFormOptimum) {
       EXPECT_EQ(sum.kkt_iterations, 0);
     }
   }
+}
+
+// Records every call; returns `stop` at the `stop_at`-th call of the kind it
+// counts (outer steps, or inner calls) and kContinue otherwise.
+class RecordingCallback : public IterationCallback {
+ public:
+  RecordingCallback(bool count_outer, int stop_at, CallbackReturnType stop)
+      : count_outer_(count_outer), stop_at_(stop_at), stop_(stop) {}
+
+  CallbackReturnType operator()(const IterationSummary& summary,
+                                const Solution& current) override {
+    calls.push_back(summary);
+    if (summary.outer_step != count_outer_)
+      return CallbackReturnType::kContinue;
+    ++counted;
+    last = current;
+    return counted == stop_at_ ? stop_ : CallbackReturnType::kContinue;
+  }
+
+  std::vector<IterationSummary> calls;
+  int counted = 0;
+  Solution last;  // `current` of the last counted call
+
+ private:
+  bool count_outer_;
+  int stop_at_;
+  CallbackReturnType stop_;
+};
+
+// Outer iterations the planar Gram problem needs without the Newton-KKT
+// polish, so that a stop at the third one is a real early stop.
+Solver::Options SlowOptions() {
+  Solver::Options options;
+  options.kkt_newton = false;
+  return options;
+}
+
+TEST(Solver, CallbackStopsAtTheThirdOuterStepWithAValidBound) {
+  const ClosedFormProblem cf = PlanarGramProblem();
+  {
+    Solution full;
+    const Solver::Summary sum = SolveOrDie(cf.problem, &full, SlowOptions());
+    ASSERT_GT(sum.outer_iterations, 3) << "not an early stop";
+  }
+  RecordingCallback callback(/*count_outer=*/true, 3,
+                             CallbackReturnType::kTerminateSuccessfully);
+  Solver::Options options = SlowOptions();
+  options.callbacks.push_back(&callback);
+  Solution s;
+  Solver::Summary sum;
+  Solver::Solve(options, cf.problem, &s, &sum);
+  EXPECT_EQ(sum.termination_type, TerminationType::kUserSuccess)
+      << sum.FullReport();
+  EXPECT_TRUE(sum.IsSolutionUsable());
+  EXPECT_NE(sum.message.find("IterationCallback 0"), std::string::npos);
+  // Called once per outer iteration, none after the stop.
+  ASSERT_EQ(callback.calls.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(callback.calls[i].outer_step);
+    EXPECT_EQ(callback.calls[i].outer_iteration, i + 1);
+    EXPECT_EQ(callback.calls[i].level, 0);
+  }
+  EXPECT_EQ(sum.outer_iterations, 3);
+  EXPECT_EQ(callback.calls.back().inner_iterations, sum.inner_iterations);
+  EXPECT_EQ(callback.calls.back().primal_objective, sum.primal_objective);
+  EXPECT_EQ(callback.calls.back().infeasibility, sum.primal_infeasibility);
+  // Solve returns exactly the iterate the callback saw.
+  ASSERT_EQ(s.factors.size(), callback.last.factors.size());
+  EXPECT_EQ(s.factors[0], callback.last.factors[0]);
+  EXPECT_EQ(s.y, callback.last.y);
+  EXPECT_EQ(s.penalty, callback.last.penalty);
+  // A rigorous lower bound at the stopped point.
+  EXPECT_TRUE(std::isfinite(sum.dual_bound));
+  EXPECT_LE(sum.dual_bound, cf.optimum + kBoundRoundOff);
+}
+
+TEST(Solver, CallbackAbortGivesUserFailure) {
+  const ClosedFormProblem cf = PlanarGramProblem();
+  RecordingCallback callback(/*count_outer=*/true, 1,
+                             CallbackReturnType::kAbort);
+  Solver::Options options = SlowOptions();
+  options.callbacks.push_back(&callback);
+  Solution s;
+  Solver::Summary sum;
+  Solver::Solve(options, cf.problem, &s, &sum);
+  EXPECT_EQ(sum.termination_type, TerminationType::kUserFailure);
+  EXPECT_FALSE(sum.IsSolutionUsable());
+  EXPECT_NE(sum.message.find("kAbort"), std::string::npos);
+  EXPECT_EQ(callback.calls.size(), 1u);
+  EXPECT_EQ(s.factors[0], callback.last.factors[0]);
+  EXPECT_LE(sum.dual_bound, cf.optimum + kBoundRoundOff);
+}
+
+TEST(Solver, InnerCallbackEveryNthInnerIteration) {
+  const ClosedFormProblem cf = PlanarGramProblem();
+  constexpr int kInterval = 2;
+  RecordingCallback callback(/*count_outer=*/false, 3,
+                             CallbackReturnType::kTerminateSuccessfully);
+  Solver::Options options = SlowOptions();
+  options.callbacks.push_back(&callback);
+  options.callback_inner_interval = kInterval;
+  Solution s;
+  Solver::Summary sum;
+  Solver::Solve(options, cf.problem, &s, &sum);
+  EXPECT_EQ(sum.termination_type, TerminationType::kUserSuccess)
+      << sum.FullReport();
+  int inner_calls = 0;
+  for (const IterationSummary& it : callback.calls) {
+    if (it.outer_step) continue;
+    ++inner_calls;
+    EXPECT_EQ(it.inner_iterations, kInterval * inner_calls);
+  }
+  EXPECT_EQ(inner_calls, 3);
+  EXPECT_EQ(sum.inner_iterations, 3 * kInterval);
+  EXPECT_EQ(s.factors[0], callback.last.factors[0]);
+  EXPECT_EQ(callback.calls.back().primal_objective, sum.primal_objective);
+  EXPECT_LE(sum.dual_bound, cf.optimum + kBoundRoundOff);
+}
+
+TEST(Solver, ContinuingCallbacksDoNotChangeTheSolve) {
+  const ClosedFormProblem cf = PlanarGramProblem();
+  for (bool kkt : {false, true}) {
+    SCOPED_TRACE(kkt ? "with the polish" : "without the polish");
+    Solver::Options options;
+    options.kkt_newton = kkt;
+    Solution plain;
+    const Solver::Summary a = SolveOrDie(cf.problem, &plain, options);
+    RecordingCallback callback(/*count_outer=*/true, -1,
+                               CallbackReturnType::kContinue);
+    options.callbacks.push_back(&callback);
+    options.callback_inner_interval = 1;
+    Solution observed;
+    const Solver::Summary b = SolveOrDie(cf.problem, &observed, options);
+    EXPECT_GT(callback.calls.size(), 0u);
+    EXPECT_EQ(a.primal_objective, b.primal_objective);
+    EXPECT_EQ(a.dual_bound, b.dual_bound);
+    EXPECT_EQ(a.inner_iterations, b.inner_iterations);
+    EXPECT_EQ(a.outer_iterations, b.outer_iterations);
+    EXPECT_EQ(plain.factors[0], observed.factors[0]);
+    EXPECT_EQ(plain.y, observed.y);
+  }
+}
+
+TEST(Solver, InvalidCallbackOptions) {
+  Solver::Options options;
+  std::string error;
+  options.callbacks.push_back(nullptr);
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("callbacks[0]"), std::string::npos);
+  options.callbacks.clear();
+  options.callback_inner_interval = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("callback_inner_interval"), std::string::npos);
 }
 
 }  // namespace
