@@ -483,25 +483,36 @@ int Run() {
           setting.exact_mm, within, runs, certified, unsound);
     }
     if (run_sdp && FLAGS_csdp_poses > 0) {
+      // Agreement only where the SDP ran to convergence: after an early stop
+      // (docs/sdp_ik.md Sec. 3.1) or a limit its value is an iterate's, not
+      // the relaxation's optimum.
       std::vector<double> ours, theirs;
       double worst = 0.0;
-      int n = 0;
+      int n = 0, converged = 0, early = 0;
       for (int p = 0; p < FLAGS_poses; ++p) {
         const PoseResult& r = results[p];
         if (r.csdp_ms < 0.0) continue;
         ++n;
         ours.push_back(r.sdp.sdp_ms);
         theirs.push_back(r.csdp_ms);
+        if (r.sdp.sdp_early_stop_iterations >= 0) ++early;
+        if (r.sdp.sdp_summary.termination_type !=
+            sdp::TerminationType::kConvergence) {
+          continue;
+        }
+        ++converged;
         worst = std::max(worst, std::fabs(r.sdp.sdp_objective - r.csdp_value) /
                                     std::max(1.0, std::fabs(r.csdp_value)));
       }
       if (n > 0) {
         std::printf(
             "csdp on the same %d exported SDPs: median %.3f ms "
-            "(process included) vs sdp/ %.3f ms: ratio %.2fx; max "
-            "|f_sdp - f_csdp| / max(1, |f_csdp|) = %.3g\n",
-            n, Median(theirs), Median(ours), Median(theirs) / Median(ours),
-            worst);
+            "(process included) vs sdp/ %.3f ms (SDP stage as run: %d "
+            "stopped early on an exact fit): ratio %.2fx; sdp/ converged on "
+            "%d, max |f_sdp - f_csdp| / max(1, |f_csdp|) over those = %.3g\n",
+            n, Median(theirs), Median(ours), early,
+            Median(theirs) / Median(ours), converged,
+            converged > 0 ? worst : std::nan(""));
       } else {
         std::printf("csdp: not run (csdp missing or export failed)\n");
       }
