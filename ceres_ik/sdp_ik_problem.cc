@@ -252,53 +252,63 @@ std::vector<size_t> AddRoundedCandidates(
 
 }  // namespace
 
+namespace {
+
+// Calls the checkpoint once at each of the early-stop inner-iteration
+// counts, inside the solve (the SDP then continues exactly as without it).
+class EarlyStopCallback : public sdp::IterationCallback {
+ public:
+  EarlyStopCallback(
+      const std::vector<int>& iterations,
+      const std::function<bool(const sdp::Solution&, int)>& checkpoint)
+      : iterations_(iterations), checkpoint_(checkpoint) {}
+
+  sdp::CallbackReturnType operator()(const sdp::IterationSummary& summary,
+                                     const sdp::Solution& current) override {
+    if (next_ >= iterations_.size() ||
+        summary.inner_iterations < iterations_[next_]) {
+      return sdp::CallbackReturnType::kContinue;
+    }
+    while (next_ < iterations_.size() &&
+           summary.inner_iterations >= iterations_[next_]) {
+      ++next_;
+    }
+    const Clock::time_point start = Clock::now();
+    const bool stop = checkpoint_(current, summary.inner_iterations);
+    time_ms_ += MillisecondsSince(start);
+    if (!stop) return sdp::CallbackReturnType::kContinue;
+    stopped_at_ = summary.inner_iterations;
+    return sdp::CallbackReturnType::kTerminateSuccessfully;
+  }
+
+  double time_ms() const { return time_ms_; }
+  int stopped_at() const { return stopped_at_; }
+
+ private:
+  const std::vector<int>& iterations_;
+  const std::function<bool(const sdp::Solution&, int)>& checkpoint_;
+  size_t next_ = 0;
+  double time_ms_ = 0.0;
+  int stopped_at_ = -1;
+};
+
+}  // namespace
+
 void SdpIkProblem::SolveSdp(const std::vector<int>& early_stop_iterations,
                             const Checkpoint& checkpoint,
                             sdp::Solution* solution, Summary* summary) {
-  // Continuing from the previous checkpoint's solution (factors,
-  // multipliers, penalty) is a warm start of the same problem.
   sdp::Solver::Options sdp_options = options_.sdp;
   sdp_options.warm_start = options_.warm_start;
-  const Clock::time_point start = Clock::now();
-  double callback_ms = 0.0;
-  int done_iterations = 0;
-  std::vector<int> stops = early_stop_iterations;
-  stops.push_back(options_.sdp.max_iterations);
-  for (size_t c = 0; c < stops.size(); ++c) {
-    const bool last = c + 1 == stops.size();
-    sdp::Solver::Options step = sdp_options;
-    step.max_iterations = std::max(1, stops[c] - done_iterations);
-    step.max_time_seconds = std::max(1e-6, options_.sdp.max_time_seconds -
-                                               MillisecondsSince(start) * 1e-3 +
-                                               callback_ms * 1e-3);
-    sdp::Solver::Summary step_summary;
-    sdp::Solver::Solve(step, relaxation_.problem(), solution, &step_summary);
-    const int total_outer =
-        summary->sdp_summary.outer_iterations + step_summary.outer_iterations;
-    const int total_inner = done_iterations + step_summary.inner_iterations;
-    const bool warm =
-        c == 0 ? step_summary.warm_started : summary->sdp_summary.warm_started;
-    summary->sdp_summary = step_summary;
-    summary->sdp_summary.outer_iterations = total_outer;
-    summary->sdp_summary.inner_iterations = total_inner;
-    summary->sdp_summary.warm_started = warm;
-    done_iterations = total_inner;
-    sdp_options.warm_start = true;
-    if (last ||
-        step_summary.termination_type != sdp::TerminationType::kNoConvergence ||
-        step_summary.inner_iterations < step.max_iterations ||
-        !step_summary.IsSolutionUsable() || solution->empty()) {
-      break;
-    }
-    const Clock::time_point callback_start = Clock::now();
-    const bool stop = checkpoint(*solution, done_iterations);
-    callback_ms += MillisecondsSince(callback_start);
-    if (stop) {
-      summary->sdp_early_stop_iterations = done_iterations;
-      break;
-    }
+  EarlyStopCallback callback(early_stop_iterations, checkpoint);
+  if (!early_stop_iterations.empty()) {
+    sdp_options.callbacks.push_back(&callback);
+    sdp_options.callback_inner_interval = 1;
   }
-  summary->sdp_ms = MillisecondsSince(start) - callback_ms;
+  const Clock::time_point start = Clock::now();
+  sdp::Solver::Solve(sdp_options, relaxation_.problem(), solution,
+                     &summary->sdp_summary);
+  summary->sdp_ms = MillisecondsSince(start) - callback.time_ms();
+  summary->sdp_early_stop_iterations = callback.stopped_at();
 }
 
 bool SdpIkProblem::Run(const Observations& observations, bool refine,

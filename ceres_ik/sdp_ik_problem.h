@@ -190,10 +190,11 @@ class SdpIkProblem {
 
   bool Run(const Observations& observations, bool refine, Pose* pose,
            Summary* summary);
-  // The SDP stage: sdp::Solver::Solve, interrupted at each of
-  // `early_stop_iterations` for `checkpoint` (and continued from there by a
-  // warm start unless it returns true). Fills sdp_summary, sdp_ms (without
-  // the checkpoints' time) and sdp_early_stop_iterations.
+  // The SDP stage: sdp::Solver::Solve with `checkpoint` called (from an
+  // sdp::IterationCallback) once the solve has done each of
+  // `early_stop_iterations` inner iterations; true stops the SDP there
+  // (kUserSuccess). Fills sdp_summary, sdp_ms (without the checkpoints'
+  // time) and sdp_early_stop_iterations.
   void SolveSdp(const std::vector<int>& early_stop_iterations,
                 const Checkpoint& checkpoint, sdp::Solution* solution,
                 Summary* summary);
