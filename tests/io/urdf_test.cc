@@ -1,5 +1,6 @@
 #include "ceres_ik/io/urdf.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -9,6 +10,7 @@
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/observations.h"
+#include "ceres_ik/sdp_ik_problem.h"
 #include "ceres_ik/synthetic.h"
 #include "fuzz_util.h"
 #include "gtest/gtest.h"
@@ -389,6 +391,60 @@ TEST(UrdfRobots, IkReachesRandomReachableTargets) {
       // A regression floor, not a target: local IK from random starts is
       // not global (paper Sec. 5); the measured rates are printed above.
       EXPECT_GE(exact, kTargets / 3) << file;
+    }
+  }
+}
+
+// The same targets with SDP-IK: every one an exact fit, certified.
+TEST(UrdfRobots, SdpIkFitsRandomReachableTargetsExactly) {
+  SKIP_WITHOUT_URDFDOM();
+  constexpr int kTargets = 30;
+  for (const char* file :
+       {"panda.urdf", "leap_hand_right.urdf", "allegro_right_hand.urdf"}) {
+    const std::string path = UrdfPath(file);
+    SKIP_WITHOUT_FILE(path);
+    UrdfImportOptions import_options;
+    import_options.skip_unsupported_joints = true;
+    Skeleton s;
+    std::string error;
+    ASSERT_TRUE(LoadUrdf(path, import_options, &s, nullptr, &error)) << error;
+    for (ObservedSet set : {ObservedSet::kEnd, ObservedSet::kAll}) {
+      const std::vector<int> observed = SelectObservedJoints(s, set);
+      Random random(2024);
+      RandomPoseOptions pose_options;
+      pose_options.root_translation_range_mm = 0.0;
+      pose_options.random_root_rotation = false;
+      SdpIkProblem::Options options;
+      // Deterministic: the SDP stops on its tolerances or an exact fit,
+      // not on a loaded machine's clock.
+      options.sdp.max_time_seconds = 60.0;
+      options.warm_start = false;
+      SdpIkProblem sdp_ik(&s, options);
+      int exact = 0, certified = 0;
+      double worst_cost = 0.0;
+      std::vector<double> ms;
+      for (int t = 0; t < kTargets; ++t) {
+        const Pose target = RandomPose(s, pose_options, &random);
+        const Observations observations =
+            SyntheticObservations(s, target, observed, 0.0, &random);
+        Pose pose;
+        SdpIkProblem::Summary summary;
+        ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &summary))
+            << summary.message;
+        EXPECT_EQ(summary.max_limit_violation_rad, 0.0);
+        exact += summary.cost_mm <= 0.01;
+        certified += summary.certified;
+        worst_cost = std::max(worst_cost, summary.cost_mm);
+        ms.push_back(summary.total_ms);
+      }
+      std::sort(ms.begin(), ms.end());
+      std::printf(
+          "SDP-IK %s, observed %s (%zu joints): %d/%d exact fits (cost <= "
+          "0.01 mm), %d certified, worst cost %.3g mm, median %.1f ms\n",
+          file, ObservedSetToString(set), observed.size(), exact, kTargets,
+          certified, worst_cost, ms[ms.size() / 2]);
+      EXPECT_EQ(exact, kTargets) << file;
+      EXPECT_EQ(certified, exact) << file;
     }
   }
 }
