@@ -80,4 +80,31 @@ Observations SyntheticObservations(const Skeleton& skeleton, const Pose& pose,
   return observations;
 }
 
+std::vector<Pose> SmoothRandomMotion(const Skeleton& skeleton,
+                                     const RandomPoseOptions& options,
+                                     int num_keys, int frames_per_key,
+                                     Random* random) {
+  std::vector<Pose> keys;
+  for (int k = 0; k < num_keys; ++k) {
+    keys.push_back(RandomPose(skeleton, options, random));
+  }
+  std::vector<Pose> motion;
+  for (int k = 0; k + 1 < num_keys; ++k) {
+    for (int i = 0; i < frames_per_key; ++i) {
+      const double t = static_cast<double>(i) / frames_per_key;
+      Pose pose = keys[k];
+      for (int d = 0; d < skeleton.num_dofs(); ++d) {
+        pose.angles[d] =
+            (1 - t) * keys[k].angles[d] + t * keys[k + 1].angles[d];
+      }
+      pose.world_t_root =
+          (1 - t) * keys[k].world_t_root + t * keys[k + 1].world_t_root;
+      pose.world_R_root =
+          keys[k].world_R_root.slerp(t, keys[k + 1].world_R_root);
+      motion.push_back(pose);
+    }
+  }
+  return motion;
+}
+
 }  // namespace ceres_ik

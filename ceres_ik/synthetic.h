@@ -52,6 +52,15 @@ Observations SyntheticObservations(const Skeleton& skeleton, const Pose& pose,
                                    const std::vector<int>& joints,
                                    double noise_r_max_mm, Random* random);
 
+// A smooth motion: angles, root translation and rotation (slerp)
+// interpolated between `num_keys` RandomPose keys, `frames_per_key` frames
+// from each key to the next ((num_keys - 1) * frames_per_key poses). The
+// limits are intervals, so every interpolated angle is within them too.
+std::vector<Pose> SmoothRandomMotion(const Skeleton& skeleton,
+                                     const RandomPoseOptions& options,
+                                     int num_keys, int frames_per_key,
+                                     Random* random);
+
 }  // namespace ceres_ik
 
 #endif  // CERES_IK_SYNTHETIC_H_

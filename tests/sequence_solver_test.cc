@@ -26,34 +26,11 @@ constexpr double kExactMm = 1e-4;
 // Recovered joints of an exact, all-observed fit: the same margin.
 constexpr double kRecoveredMm = 1e-3;
 
-// A smooth motion: angles, root translation and rotation interpolated
-// between `num_keys` random poses within the limits (the limits are
-// intervals, so every interpolated angle is within them too).
 std::vector<Pose> SmoothMotion(const Skeleton& skeleton, int num_keys,
                                int frames_per_key, uint64_t seed) {
   Random random(seed);
-  RandomPoseOptions pose_options;
-  std::vector<Pose> keys;
-  for (int k = 0; k < num_keys; ++k) {
-    keys.push_back(RandomPose(skeleton, pose_options, &random));
-  }
-  std::vector<Pose> motion;
-  for (int k = 0; k + 1 < num_keys; ++k) {
-    for (int i = 0; i < frames_per_key; ++i) {
-      const double t = static_cast<double>(i) / frames_per_key;
-      Pose pose = keys[k];
-      for (int d = 0; d < skeleton.num_dofs(); ++d) {
-        pose.angles[d] =
-            (1 - t) * keys[k].angles[d] + t * keys[k + 1].angles[d];
-      }
-      pose.world_t_root =
-          (1 - t) * keys[k].world_t_root + t * keys[k + 1].world_t_root;
-      pose.world_R_root =
-          keys[k].world_R_root.slerp(t, keys[k + 1].world_R_root);
-      motion.push_back(pose);
-    }
-  }
-  return motion;
+  return SmoothRandomMotion(skeleton, RandomPoseOptions(), num_keys,
+                            frames_per_key, &random);
 }
 
 std::vector<Pose> Poses(const std::vector<SequenceSolver::FrameReport>& r) {

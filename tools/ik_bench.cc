@@ -25,6 +25,7 @@
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/sdp_ik_problem.h"
+#include "ceres_ik/sequence_solver.h"
 #include "ceres_ik/synthetic.h"
 #include "gflags/gflags.h"
 #include "glog/logging.h"
@@ -62,6 +63,12 @@ DEFINE_bool(local_hard_limits, false,
             "its costs are not costs of valid poses. On: every local cost "
             "is a valid pose's, the fair reference for SDP-IK and its "
             "certificate.");
+DEFINE_int32(tracking_frames, 0,
+             "Also track a smooth noise-free motion of about this many frames "
+             "per skeleton and observed set (SequenceSolver, one chunk: "
+             "SDP-IK on frame 0, warm starts after) and print the tracked "
+             "frames/s (median of --tracking_runs) and the exact-fit rate.");
+DEFINE_int32(tracking_runs, 5, "Runs per tracking measurement.");
 DEFINE_int32(report_pose, -1,
              "Print SDP-IK's FullReport of this pose (0-based) to stderr.");
 
@@ -140,6 +147,40 @@ void BestOfK(const std::vector<LocalIkSolver::StartReport>& starts, int k,
     *best = std::min(*best, starts[s].cost_mm);
     *time_ms += starts[s].time_ms;
   }
+}
+
+// Issue 5's tracking rate on synthetic data: a smooth motion through 21
+// random keys (RandomPose, within the limits), observed exactly.
+void RunTracking(const Setting& setting) {
+  const Skeleton& skeleton = *setting.skeleton;
+  Random random(static_cast<uint64_t>(FLAGS_seed) * 7919ULL + 17ULL);
+  const int keys = 21;
+  const int per_key = std::max(1, FLAGS_tracking_frames / (keys - 1));
+  const std::vector<Pose> motion =
+      SmoothRandomMotion(skeleton, RandomPoseOptions(), keys, per_key, &random);
+  const std::vector<Observations> observations = ObservationsFromMotion(
+      skeleton, motion, SelectObservedJoints(skeleton, setting.set), 0.0,
+      static_cast<uint64_t>(FLAGS_seed));
+  SequenceSolver::Options options;
+  options.chunk_size = 0;  // One chunk: SDP-IK on frame 0 only.
+  options.exact_fit_tolerance_mm = setting.exact_mm;
+  std::vector<double> rates;
+  SequenceSolver::Summary summary;
+  for (int run = 0; run < std::max(1, FLAGS_tracking_runs); ++run) {
+    std::vector<SequenceSolver::FrameReport> frames;
+    SequenceSolver::Solve(options, skeleton, observations, &frames, &summary);
+    rates.push_back(summary.tracking_frames_per_second);
+  }
+  std::sort(rates.begin(), rates.end());
+  std::printf(
+      "Tracking %s: %d frames, %.0f tracked frames/s of solve time (median "
+      "of %d runs, range %.0f-%.0f), %d/%d frames <= %g mm (%d SDP-IK, %d "
+      "reseeded), cost median %.3g max %.3g mm\n",
+      setting.Name().c_str(), summary.num_frames, Median(rates),
+      static_cast<int>(rates.size()), rates.front(), rates.back(),
+      summary.num_exact, summary.num_frames, setting.exact_mm,
+      summary.num_sdp_ik, summary.num_reseeded, summary.cost_median_mm,
+      summary.cost_max_mm);
 }
 
 int Run() {
@@ -531,6 +572,7 @@ int Run() {
       }
       std::printf("wrote %s\n", path.c_str());
     }
+    if (FLAGS_tracking_frames > 0 && !noisy) RunTracking(setting);
     std::fflush(stdout);
   }
   return 0;
