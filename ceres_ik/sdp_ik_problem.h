@@ -62,7 +62,7 @@ class SdpIkProblem {
     // refined; when that is an exact fit (f within a thousandth of the
     // certificate's tolerance of 0, which bounds f below) the SDP stops
     // there. Empty: the SDP always runs to convergence (as the paper).
-    std::vector<int> early_stop_iterations = {4, 16, 64};
+    std::vector<int> early_stop_iterations = {4, 8, 16, 32, 64, 128, 256};
     // At an early stop whose refined pose is a near miss (f <= 1e-5 L^2),
     // this many more starts with one joint near the worst-fitted
     // observation redrawn (as the fallback below) before the SDP goes on.

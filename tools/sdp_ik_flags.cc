@@ -20,7 +20,7 @@ DEFINE_string(sdp_early_stop, "",
               "sdp_ik: inner iterations (ascending, comma separated) at which "
               "the SDP's iterate is rounded and refined, stopping the SDP on "
               "an exact fit; 'none' runs the SDP to convergence (default: "
-              "SdpIkProblem's, 4,16,64).");
+              "SdpIkProblem's, 4,8,16,32,64,128,256).");
 DEFINE_int32(fallback_starts, -1,
              "sdp_ik: seeded starts refined when the certificate fails "
              "(default: SdpIkProblem's).");
