@@ -347,7 +347,8 @@ TEST(UrdfRobots, PandaZeroPoseFlangeAndHand) {
 }
 
 // IK to random reachable targets: a random pose within the limits (base
-// fixed), its FK as exact observations, LocalIkSolver from 10 random starts.
+// fixed), its FK as exact observations; LocalIkSolver from 10 random starts
+// and SDP-IK on the same targets.
 TEST(UrdfRobots, IkReachesRandomReachableTargets) {
   SKIP_WITHOUT_URDFDOM();
   constexpr int kTargets = 30;
@@ -366,85 +367,47 @@ TEST(UrdfRobots, IkReachesRandomReachableTargets) {
       RandomPoseOptions pose_options;
       pose_options.root_translation_range_mm = 0.0;
       pose_options.random_root_rotation = false;
-      LocalIkSolver::Options options;
-      options.num_starts = 10;
-      int exact = 0;
-      double worst_cost = 0.0;
-      for (int t = 0; t < kTargets; ++t) {
-        const Pose target = RandomPose(s, pose_options, &random);
-        const Observations observations =
-            SyntheticObservations(s, target, observed, 0.0, &random);
-        options.seed = 100 + t;
-        Pose pose;
-        LocalIkSolver::Summary summary;
-        LocalIkSolver::SolveFromRandomStarts(options, s, observations, &pose,
-                                             &summary);
-        ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
-        exact += summary.cost_mm <= options.exact_fit_tolerance_mm;
-        worst_cost = std::max(worst_cost, summary.cost_mm);
-      }
-      std::printf(
-          "IK %s, observed %s (%zu joints): %d/%d exact fits "
-          "(cost <= %.2g mm), worst cost %.3g mm\n",
-          file, ObservedSetToString(set), observed.size(), exact, kTargets,
-          options.exact_fit_tolerance_mm, worst_cost);
-      // A regression floor, not a target: local IK from random starts is
-      // not global (paper Sec. 5); the measured rates are printed above.
-      EXPECT_GE(exact, kTargets / 3) << file;
-    }
-  }
-}
-
-// The same targets with SDP-IK: every one an exact fit, certified.
-TEST(UrdfRobots, SdpIkFitsRandomReachableTargetsExactly) {
-  SKIP_WITHOUT_URDFDOM();
-  constexpr int kTargets = 30;
-  for (const char* file :
-       {"panda.urdf", "leap_hand_right.urdf", "allegro_right_hand.urdf"}) {
-    const std::string path = UrdfPath(file);
-    SKIP_WITHOUT_FILE(path);
-    UrdfImportOptions import_options;
-    import_options.skip_unsupported_joints = true;
-    Skeleton s;
-    std::string error;
-    ASSERT_TRUE(LoadUrdf(path, import_options, &s, nullptr, &error)) << error;
-    for (ObservedSet set : {ObservedSet::kEnd, ObservedSet::kAll}) {
-      const std::vector<int> observed = SelectObservedJoints(s, set);
-      Random random(2024);
-      RandomPoseOptions pose_options;
-      pose_options.root_translation_range_mm = 0.0;
-      pose_options.random_root_rotation = false;
-      SdpIkProblem::Options options;
+      LocalIkSolver::Options local_options;
+      local_options.num_starts = 10;
+      SdpIkProblem::Options sdp_options;
       // Deterministic: the SDP stops on its tolerances or an exact fit,
       // not on a loaded machine's clock.
-      options.sdp.max_time_seconds = 60.0;
-      options.warm_start = false;
-      SdpIkProblem sdp_ik(&s, options);
-      int exact = 0, certified = 0;
-      double worst_cost = 0.0;
-      std::vector<double> ms;
+      sdp_options.sdp.max_time_seconds = 60.0;
+      sdp_options.warm_start = false;
+      SdpIkProblem sdp_ik(&s, sdp_options);
+      const double exact_mm = local_options.exact_fit_tolerance_mm;
+      int local_exact = 0, sdp_exact = 0, sdp_certified = 0;
+      double local_worst = 0.0, sdp_worst = 0.0;
       for (int t = 0; t < kTargets; ++t) {
         const Pose target = RandomPose(s, pose_options, &random);
         const Observations observations =
             SyntheticObservations(s, target, observed, 0.0, &random);
+        local_options.seed = 100 + t;
         Pose pose;
-        SdpIkProblem::Summary summary;
-        ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &summary))
-            << summary.message;
-        EXPECT_EQ(summary.max_limit_violation_rad, 0.0);
-        exact += summary.cost_mm <= 0.01;
-        certified += summary.certified;
-        worst_cost = std::max(worst_cost, summary.cost_mm);
-        ms.push_back(summary.total_ms);
+        LocalIkSolver::Summary local;
+        LocalIkSolver::SolveFromRandomStarts(local_options, s, observations,
+                                             &pose, &local);
+        ASSERT_TRUE(local.IsSolutionUsable()) << local.message;
+        local_exact += local.cost_mm <= exact_mm;
+        local_worst = std::max(local_worst, local.cost_mm);
+        SdpIkProblem::Summary sdp;
+        ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &sdp)) << sdp.message;
+        EXPECT_EQ(sdp.max_limit_violation_rad, 0.0);
+        sdp_exact += sdp.cost_mm <= exact_mm;
+        sdp_certified += sdp.certified;
+        sdp_worst = std::max(sdp_worst, sdp.cost_mm);
       }
-      std::sort(ms.begin(), ms.end());
       std::printf(
-          "SDP-IK %s, observed %s (%zu joints): %d/%d exact fits (cost <= "
-          "0.01 mm), %d certified, worst cost %.3g mm, median %.1f ms\n",
-          file, ObservedSetToString(set), observed.size(), exact, kTargets,
-          certified, worst_cost, ms[ms.size() / 2]);
-      EXPECT_EQ(exact, kTargets) << file;
-      EXPECT_EQ(certified, exact) << file;
+          "IK %s, observed %s (%zu joints), %d targets, exact = cost <= %.2g "
+          "mm: local (10 starts) %d exact, worst %.3g mm; SDP-IK %d exact, "
+          "%d certified, worst %.3g mm\n",
+          file, ObservedSetToString(set), observed.size(), kTargets, exact_mm,
+          local_exact, local_worst, sdp_exact, sdp_certified, sdp_worst);
+      // Local: a regression floor, not a target (local IK from random
+      // starts is not global, paper Sec. 5). SDP-IK: every target.
+      EXPECT_GE(local_exact, kTargets / 3) << file;
+      EXPECT_EQ(sdp_exact, kTargets) << file;
+      EXPECT_EQ(sdp_certified, sdp_exact) << file;
     }
   }
 }
