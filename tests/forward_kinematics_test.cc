@@ -11,6 +11,7 @@
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
 #include "tests/test_data.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -24,32 +25,6 @@ constexpr double kHandComputedTolerance = 1e-10;
 constexpr double kFkAgreementMm = 1e-9;
 // Rotation matrices of the same chains: dimensionless round-off.
 constexpr double kRotationAgreement = 1e-12;
-
-DofSpec Dof(const Eigen::Vector3d& axis, double lower = -M_PI,
-            double upper = M_PI) {
-  DofSpec dof;
-  dof.axis = axis;
-  dof.lower = lower;
-  dof.upper = upper;
-  return dof;
-}
-
-JointSpec Joint(const std::string& name, const std::string& parent,
-                const Eigen::Vector3d& offset, std::vector<DofSpec> dofs = {}) {
-  JointSpec joint;
-  joint.name = name;
-  joint.parent = parent;
-  joint.offset = offset;
-  joint.dofs = std::move(dofs);
-  return joint;
-}
-
-Skeleton MakeSkeleton(const std::vector<JointSpec>& joints) {
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(Skeleton::Create("test", joints, &skeleton, &error)) << error;
-  return skeleton;
-}
 
 // A random tree: each joint hangs from a uniformly chosen earlier joint,
 // with 0 to 3 DOF about random (unnormalised) axes, a random rest rotation
@@ -73,7 +48,7 @@ Skeleton RandomTree(uint64_t seed, int num_joints) {
     }
     joints.push_back(joint);
   }
-  return MakeSkeleton(joints);
+  return CreateTestSkeleton(joints);
 }
 
 // An independent user-view FK (no one-DOF frames, no AxisRotation):
@@ -150,7 +125,7 @@ void ExpectOneDofFkMatchesUserView(const Skeleton& skeleton, uint64_t seed,
 TEST(ForwardKinematics, PlanarTwoLinkArm) {
   constexpr double kL1 = 300.0, kL2 = 250.0;
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
-  const Skeleton arm = MakeSkeleton(
+  const Skeleton arm = CreateTestSkeleton(
       {Joint("base", "", Eigen::Vector3d::Zero()),
        Joint("shoulder", "base", Eigen::Vector3d::Zero(), {Dof(z)}),
        Joint("elbow", "shoulder", {kL1, 0, 0}, {Dof(z)}),
@@ -187,8 +162,8 @@ TEST(ForwardKinematics, RestRotation) {
   joint.rest_rotation =
       Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
   const Skeleton skeleton =
-      MakeSkeleton({Joint("root", "", Eigen::Vector3d::Zero()), joint,
-                    Joint("tip", "j", {0, kL, 0})});
+      CreateTestSkeleton({Joint("root", "", Eigen::Vector3d::Zero()), joint,
+                          Joint("tip", "j", {0, kL, 0})});
   const double t = 0.4;
   Pose pose = Pose::Zero(skeleton);
   pose.angles = {t};
@@ -206,7 +181,7 @@ TEST(ForwardKinematics, ThreeDofJointIsIntrinsic) {
   //   intrinsic Rz Rx (0, L, 0) = Rz (0, 0, L) = (0, 0, L);
   //   extrinsic Rx Rz (0, L, 0) = Rx (-L, 0, 0) = (-L, 0, 0).
   constexpr double kL = 50.0;
-  const Skeleton two = MakeSkeleton(
+  const Skeleton two = CreateTestSkeleton(
       {Joint("root", "", Eigen::Vector3d::Zero()),
        Joint("j", "root", Eigen::Vector3d::Zero(),
              {Dof(Eigen::Vector3d::UnitZ()), Dof(Eigen::Vector3d::UnitX())}),
@@ -226,8 +201,8 @@ TEST(ForwardKinematics, ThreeDofJointIsIntrinsic) {
   joint.rest_rotation = rest;
   const Eigen::Vector3d tip_offset(0, 30, 10);
   const Skeleton three =
-      MakeSkeleton({Joint("root", "", Eigen::Vector3d::Zero()), joint,
-                    Joint("tip", "j", tip_offset)});
+      CreateTestSkeleton({Joint("root", "", Eigen::Vector3d::Zero()), joint,
+                          Joint("tip", "j", tip_offset)});
   Pose pose3 = Pose::Zero(three);
   pose3.angles = {0.3, -1.1, 2.0};
   const Eigen::Matrix3d r = rest.toRotationMatrix() *
@@ -246,9 +221,9 @@ TEST(ForwardKinematics, ThreeDofJointIsIntrinsic) {
 }
 
 TEST(ForwardKinematics, RootTranslationAndRotation) {
-  const Skeleton skeleton =
-      MakeSkeleton({Joint("root", "", Eigen::Vector3d::Zero()),
-                    Joint("a", "root", {5, 0, 0}), Joint("b", "a", {0, 0, 2})});
+  const Skeleton skeleton = CreateTestSkeleton(
+      {Joint("root", "", Eigen::Vector3d::Zero()),
+       Joint("a", "root", {5, 0, 0}), Joint("b", "a", {0, 0, 2})});
   Pose pose = Pose::Zero(skeleton);
   pose.world_t_root = Eigen::Vector3d(10, 20, 30);
   // 90 degrees about z: x -> y.

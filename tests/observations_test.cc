@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -27,10 +28,7 @@ Skeleton TwoJoints() {
   joints[2].name = "b";
   joints[2].parent = "a";
   joints[2].offset = Eigen::Vector3d(10, 0, 0);
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(Skeleton::Create("two", joints, &skeleton, &error)) << error;
-  return skeleton;
+  return CreateTestSkeleton(joints, "two");
 }
 
 JointObservation Observe(int joint, const Eigen::Vector3d& p, double w = 1.0) {

@@ -14,6 +14,7 @@
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
 #include "tests/test_data.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -58,10 +59,7 @@ Skeleton RandomTree(uint64_t seed, int num_joints) {
     }
     joints.push_back(joint);
   }
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(Skeleton::Create("random", joints, &skeleton, &error)) << error;
-  return skeleton;
+  return CreateTestSkeleton(joints, "random");
 }
 
 enum class AngleKind { kRandom, kZero, kAtLimit };

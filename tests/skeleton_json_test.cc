@@ -9,6 +9,8 @@
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/test_data.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -21,22 +23,11 @@ constexpr double kUnitTolerance = 1e-12;
 constexpr double kDegree = M_PI / 180.0;
 constexpr char kSource[] = "test.json";
 
-std::string DataPath(const std::string& file) {
-  return std::string(CERES_IK_SOURCE_DIR) + "/data/" + file;
-}
-
 std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
-}
-
-Skeleton LoadData(const std::string& file) {
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(LoadSkeletonJson(DataPath(file), &skeleton, &error)) << error;
-  return skeleton;
 }
 
 Skeleton RandomTree(uint64_t seed, int num_joints) {
@@ -62,10 +53,7 @@ Skeleton RandomTree(uint64_t seed, int num_joints) {
     }
     joints.push_back(joint);
   }
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(Skeleton::Create("random", joints, &skeleton, &error)) << error;
-  return skeleton;
+  return CreateTestSkeleton(joints, "random");
 }
 
 double QuaternionDistance(const Eigen::Quaterniond& a,
@@ -99,7 +87,7 @@ void ExpectSameSkeleton(const Skeleton& a, const Skeleton& b,
 }
 
 TEST(SkeletonJson, DataFilesLoad) {
-  const Skeleton hand = LoadData("hand.json");
+  const Skeleton hand = LoadProjectSkeleton("hand.json");
   EXPECT_EQ(hand.name(), "hand");
   EXPECT_EQ(hand.joint(Skeleton::kRoot).name, "wrist");
   // data/hand.json: index_mcp abduction limits [-10, 25] degrees about -z.
@@ -109,14 +97,15 @@ TEST(SkeletonJson, DataFilesLoad) {
   EXPECT_NEAR(mcp.dofs[0].upper, 25 * kDegree, kUnitTolerance);
   EXPECT_EQ(mcp.dofs[0].axis, Eigen::Vector3d(0, 0, -1));
   EXPECT_EQ(mcp.offset, Eigen::Vector3d(23.0, 84.4, 2.0));
-  const Skeleton body = LoadData("body.json");
+  const Skeleton body = LoadProjectSkeleton("body.json");
   EXPECT_EQ(body.name(), "body");
   EXPECT_EQ(body.joint(Skeleton::kRoot).name, "pelvis");
 }
 
 TEST(SkeletonJson, RoundTripPreservesEverything) {
-  for (const Skeleton& original : {LoadData("hand.json"), LoadData("body.json"),
-                                   RandomTree(1, 30), RandomTree(2, 12)}) {
+  for (const Skeleton& original :
+       {LoadProjectSkeleton("hand.json"), LoadProjectSkeleton("body.json"),
+        RandomTree(1, 30), RandomTree(2, 12)}) {
     const std::string text = SkeletonToJson(original);
     Skeleton parsed;
     std::string error;
@@ -135,7 +124,7 @@ TEST(SkeletonJson, RoundTripPreservesEverything) {
 }
 
 TEST(SkeletonJson, SaveAndLoad) {
-  const Skeleton body = LoadData("body.json");
+  const Skeleton body = LoadProjectSkeleton("body.json");
   const std::string path = ::testing::TempDir() + "/skeleton_json_test.json";
   std::string error;
   ASSERT_TRUE(SaveSkeletonJson(body, path, &error)) << error;
@@ -465,7 +454,7 @@ void ExpectNoCrash(const std::string& text) {
 }
 
 TEST(SkeletonJson, TruncatedPrefixesDoNotCrash) {
-  const std::string text = ReadText(DataPath("hand.json"));
+  const std::string text = ReadText(ProjectDataPath("hand.json"));
   ASSERT_GT(text.size(), 100u);
   // Only prefixes that contain the closing brace parse.
   const size_t complete = text.find_last_of('}') + 1;
@@ -481,7 +470,7 @@ TEST(SkeletonJson, TruncatedPrefixesDoNotCrash) {
 
 TEST(SkeletonJson, RandomByteFlipsDoNotCrash) {
   constexpr int kMutations = 3000;
-  const std::string original = ReadText(DataPath("body.json"));
+  const std::string original = ReadText(ProjectDataPath("body.json"));
   Random random(2024);
   int accepted = 0;
   for (int m = 0; m < kMutations; ++m) {

@@ -7,6 +7,8 @@
 
 #include "ceres_ik/io/skeleton_json.h"
 #include "gtest/gtest.h"
+#include "tests/test_data.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -15,27 +17,6 @@ namespace {
 constexpr double kNormalisationTolerance = 1e-15;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-DofSpec Dof(const Eigen::Vector3d& axis, double lower, double upper,
-            const std::string& name = "") {
-  DofSpec dof;
-  dof.name = name;
-  dof.axis = axis;
-  dof.lower = lower;
-  dof.upper = upper;
-  return dof;
-}
-
-JointSpec Joint(const std::string& name, const std::string& parent,
-                const Eigen::Vector3d& offset = Eigen::Vector3d::Zero(),
-                std::vector<DofSpec> dofs = {}) {
-  JointSpec joint;
-  joint.name = name;
-  joint.parent = parent;
-  joint.offset = offset;
-  joint.dofs = std::move(dofs);
-  return joint;
-}
 
 // root -> shoulder (3 DOF) -> elbow (1 DOF) -> hand (0 DOF), and
 // root -> head (0 DOF). Every rule below breaks one field of this.
@@ -350,9 +331,7 @@ TEST(Skeleton, DataSkeletonsHaveThePapersDofCounts) {
        {Case{"hand.json", 21, 20, 5}, Case{"body.json", 21, 33, 5}}) {
     Skeleton skeleton;
     std::string error;
-    ASSERT_TRUE(
-        LoadSkeletonJson(std::string(CERES_IK_SOURCE_DIR) + "/data/" + c.file,
-                         &skeleton, &error))
+    ASSERT_TRUE(LoadSkeletonJson(ProjectDataPath(c.file), &skeleton, &error))
         << error;
     EXPECT_EQ(skeleton.num_joints(), c.joints) << c.file;
     EXPECT_EQ(skeleton.num_dofs(), c.rotational_dofs) << c.file;

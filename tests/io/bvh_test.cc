@@ -11,6 +11,8 @@
 #include "ceres_ik/synthetic.h"
 #include "fuzz_util.h"
 #include "gtest/gtest.h"
+#include "tests/test_data.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -402,10 +404,7 @@ Skeleton GeneralSkeleton() {
                {30, 0, 0},
                Eigen::Quaterniond::Identity(),
                {{"s", {0, 1, 1}, -1, 1}}};
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(Skeleton::Create("general", joints, &skeleton, &error)) << error;
-  return skeleton;
+  return CreateTestSkeleton(joints, "general");
 }
 
 void RoundTripRandomPoses(const Skeleton& skeleton, int num_poses,
@@ -459,11 +458,10 @@ TEST(BvhRoundTrip, GeneralSkeletonThroughEulerChannels) {
 }
 
 TEST(BvhRoundTrip, ProjectHandAndBodySkeletons) {
-  for (const char* file : {"/data/hand.json", "/data/body.json"}) {
+  for (const char* file : {"hand.json", "body.json"}) {
     Skeleton skeleton;
     std::string error;
-    ASSERT_TRUE(LoadSkeletonJson(std::string(CERES_IK_SOURCE_DIR) + file,
-                                 &skeleton, &error))
+    ASSERT_TRUE(LoadSkeletonJson(ProjectDataPath(file), &skeleton, &error))
         << error;
     RoundTripRandomPoses(skeleton, 30, 9, 1.0);
   }

@@ -6,6 +6,7 @@
 
 #include "ceres_ik/forward_kinematics.h"
 #include "gtest/gtest.h"
+#include "tests/test_skeletons.h"
 
 namespace ceres_ik {
 namespace {
@@ -26,10 +27,7 @@ Skeleton TwoJointSkeleton() {
   joints[2].parent = "a";
   joints[2].offset = {0, 100, 0};
   joints[2].dofs = {{"flex", {1, 0, 0}, -M_PI, M_PI}};
-  Skeleton skeleton;
-  std::string error;
-  EXPECT_TRUE(Skeleton::Create("two", joints, &skeleton, &error)) << error;
-  return skeleton;
+  return CreateTestSkeleton(joints, "two");
 }
 
 TEST(LimitsFile, JointAndDofEntries) {
