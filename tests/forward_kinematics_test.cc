@@ -25,6 +25,8 @@ constexpr double kHandComputedTolerance = 1e-10;
 constexpr double kFkAgreementMm = 1e-9;
 // Rotation matrices of the same chains: dimensionless round-off.
 constexpr double kRotationAgreement = 1e-12;
+// A Jet's value part runs exactly the double operations.
+constexpr double kJetValueTolerance = 1e-12;
 
 // A random tree: each joint hangs from a uniformly chosen earlier joint,
 // with 0 to 3 DOF about random (unnormalised) axes, a random rest rotation
@@ -92,6 +94,22 @@ Pose RandomAnyPose(const Skeleton& skeleton, Random* random) {
     if (random->Uniform() < 0.5) a = random->Uniform(-2.0 * M_PI, 2.0 * M_PI);
   }
   return pose;
+}
+
+// Calls check(skeleton, pose) on 5 random poses (RandomAnyPose, seeded
+// with `pose_seed` per skeleton) of each of the hand, the body and
+// RandomTree(tree_seed, tree_joints).
+template <typename Check>
+void ForEachTestPose(uint64_t tree_seed, int tree_joints, uint64_t pose_seed,
+                     Check check) {
+  for (const Skeleton& skeleton :
+       {LoadProjectSkeleton("hand.json"), LoadProjectSkeleton("body.json"),
+        RandomTree(tree_seed, tree_joints)}) {
+    Random random(pose_seed);
+    for (int trial = 0; trial < 5; ++trial) {
+      check(skeleton, RandomAnyPose(skeleton, &random));
+    }
+  }
 }
 
 void ExpectOneDofFkMatchesUserView(const Skeleton& skeleton, uint64_t seed,
@@ -273,82 +291,67 @@ TEST(ForwardKinematics, OneDofConversionPreservesFkOnRandomTrees) {
 
 TEST(ForwardKinematics, JetFkEqualsDoubleFk) {
   using Jet = ceres::Jet<double, 3>;
-  // The Jet's value part runs exactly the double operations.
-  constexpr double kJetValueTolerance = 1e-12;
-  for (const Skeleton& skeleton :
-       {LoadProjectSkeleton("hand.json"), LoadProjectSkeleton("body.json"),
-        RandomTree(7, 20)}) {
-    Random random(5);
-    for (int trial = 0; trial < 5; ++trial) {
-      const Pose pose = RandomAnyPose(skeleton, &random);
-      ForwardKinematicsData<double> expected;
-      ComputeForwardKinematics(skeleton, pose, &expected);
-      // Seed the derivative parts with the root translation: dp/dt = I.
-      Jet t[3], q[4];
-      for (int k = 0; k < 3; ++k) t[k] = Jet(pose.world_t_root[k], k);
-      for (int k = 0; k < 4; ++k) q[k] = Jet(pose.world_R_root.coeffs()[k]);
-      std::vector<Jet> angles;
-      for (double a : pose.angles) angles.push_back(Jet(a));
-      ForwardKinematicsData<Jet> data;
-      ComputeForwardKinematics<Jet>(skeleton, t, q, angles.data(), &data);
-      ASSERT_EQ(data.world_p_frame.size(), expected.world_p_frame.size());
-      for (int f = 0; f < skeleton.num_frames(); ++f) {
-        for (int r = 0; r < 3; ++r) {
-          EXPECT_NEAR(data.world_p_frame[f][r].a, expected.world_p_frame[f][r],
-                      kJetValueTolerance);
-          for (int c = 0; c < 3; ++c) {
-            EXPECT_NEAR(data.world_R_frame[f](r, c).a,
-                        expected.world_R_frame[f](r, c), kJetValueTolerance);
-            EXPECT_EQ(data.world_p_frame[f][r].v[c], r == c ? 1.0 : 0.0);
-          }
+  ForEachTestPose(7, 20, 5, [](const Skeleton& skeleton, const Pose& pose) {
+    ForwardKinematicsData<double> expected;
+    ComputeForwardKinematics(skeleton, pose, &expected);
+    // Seed the derivative parts with the root translation: dp/dt = I.
+    Jet t[3], q[4];
+    for (int k = 0; k < 3; ++k) t[k] = Jet(pose.world_t_root[k], k);
+    for (int k = 0; k < 4; ++k) q[k] = Jet(pose.world_R_root.coeffs()[k]);
+    std::vector<Jet> angles;
+    for (double a : pose.angles) angles.push_back(Jet(a));
+    ForwardKinematicsData<Jet> data;
+    ComputeForwardKinematics<Jet>(skeleton, t, q, angles.data(), &data);
+    ASSERT_EQ(data.world_p_frame.size(), expected.world_p_frame.size());
+    for (int f = 0; f < skeleton.num_frames(); ++f) {
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_NEAR(data.world_p_frame[f][r].a, expected.world_p_frame[f][r],
+                    kJetValueTolerance);
+        for (int c = 0; c < 3; ++c) {
+          EXPECT_NEAR(data.world_R_frame[f](r, c).a,
+                      expected.world_R_frame[f](r, c), kJetValueTolerance);
+          EXPECT_EQ(data.world_p_frame[f][r].v[c], r == c ? 1.0 : 0.0);
         }
       }
     }
-  }
+  });
 }
 
 TEST(ForwardKinematics, ChainJointPositionEqualsFullFk) {
   using Jet = ceres::Jet<double, 2>;
-  constexpr double kJetValueTolerance = 1e-12;
-  for (const Skeleton& skeleton :
-       {LoadProjectSkeleton("hand.json"), LoadProjectSkeleton("body.json"),
-        RandomTree(8, 30)}) {
-    Random random(6);
-    for (int trial = 0; trial < 5; ++trial) {
-      const Pose pose = RandomAnyPose(skeleton, &random);
-      const std::vector<Eigen::Vector3d> expected =
-          JointPositions(skeleton, pose);
-      const Eigen::Matrix3d world_R_root =
-          pose.world_R_root.normalized().toRotationMatrix();
-      for (int j = 0; j < skeleton.num_joints(); ++j) {
-        std::vector<const double*> joint_angles;
-        for (int a : skeleton.moving_ancestors(j)) {
-          joint_angles.push_back(pose.angles.data() + skeleton.first_dof(a));
-        }
-        const Eigen::Vector3d x =
-            ChainJointPosition<double>(skeleton, j, pose.world_t_root.data(),
-                                       world_R_root, joint_angles.data());
-        EXPECT_LT((x - expected[j]).norm(), kFkAgreementMm)
-            << skeleton.name() << " joint " << skeleton.joint(j).name;
+  ForEachTestPose(8, 30, 6, [](const Skeleton& skeleton, const Pose& pose) {
+    const std::vector<Eigen::Vector3d> expected =
+        JointPositions(skeleton, pose);
+    const Eigen::Matrix3d world_R_root =
+        pose.world_R_root.normalized().toRotationMatrix();
+    for (int j = 0; j < skeleton.num_joints(); ++j) {
+      std::vector<const double*> joint_angles;
+      for (int a : skeleton.moving_ancestors(j)) {
+        joint_angles.push_back(pose.angles.data() + skeleton.first_dof(a));
+      }
+      const Eigen::Vector3d x =
+          ChainJointPosition<double>(skeleton, j, pose.world_t_root.data(),
+                                     world_R_root, joint_angles.data());
+      EXPECT_LT((x - expected[j]).norm(), kFkAgreementMm)
+          << skeleton.name() << " joint " << skeleton.joint(j).name;
 
-        // And on Jets (as the auto-diff residual runs it).
-        std::vector<Jet> angle_jets;
-        for (double a : pose.angles) angle_jets.push_back(Jet(a));
-        std::vector<const Jet*> jet_angles;
-        for (int a : skeleton.moving_ancestors(j)) {
-          jet_angles.push_back(angle_jets.data() + skeleton.first_dof(a));
-        }
-        const Jet t[3] = {Jet(pose.world_t_root[0]), Jet(pose.world_t_root[1]),
-                          Jet(pose.world_t_root[2])};
-        const Matrix3<Jet> r = world_R_root.cast<Jet>();
-        const Vector3<Jet> xj =
-            ChainJointPosition<Jet>(skeleton, j, t, r, jet_angles.data());
-        for (int k = 0; k < 3; ++k) {
-          EXPECT_NEAR(xj[k].a, x[k], kJetValueTolerance);
-        }
+      // And on Jets (as the auto-diff residual runs it).
+      std::vector<Jet> angle_jets;
+      for (double a : pose.angles) angle_jets.push_back(Jet(a));
+      std::vector<const Jet*> jet_angles;
+      for (int a : skeleton.moving_ancestors(j)) {
+        jet_angles.push_back(angle_jets.data() + skeleton.first_dof(a));
+      }
+      const Jet t[3] = {Jet(pose.world_t_root[0]), Jet(pose.world_t_root[1]),
+                        Jet(pose.world_t_root[2])};
+      const Matrix3<Jet> r = world_R_root.cast<Jet>();
+      const Vector3<Jet> xj =
+          ChainJointPosition<Jet>(skeleton, j, t, r, jet_angles.data());
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(xj[k].a, x[k], kJetValueTolerance);
       }
     }
-  }
+  });
 }
 
 }  // namespace
