@@ -16,6 +16,7 @@
 #include "ceres_ik/sequence_solver.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/gradient_check.h"
 #include "tests/test_data.h"
 
 namespace ceres_ik {
@@ -152,22 +153,11 @@ TEST(BoneCalibration, ResidualMatchesScaledForwardKinematics) {
       ceres::NumericDiffOptions numeric_options;
       ceres::GradientChecker checker(cost.get(), &manifolds, numeric_options);
       ceres::GradientChecker::ProbeResults results;
-      // Probe's verdict is purely relative and flags exact zeros (1e-15 vs
-      // 1e-13 differences), so compare the tangent-space Jacobians against
-      // the block's scale instead, as tests/residuals_test.cc does.
       checker.Probe(blocks.data(), kGradientPrecision, &results);
       ASSERT_TRUE(results.return_value) << skeleton.joint(j).name;
       ASSERT_EQ(results.local_jacobians.size(), blocks.size());
-      for (size_t b = 0; b < blocks.size(); ++b) {
-        const ceres::Matrix& user = results.local_jacobians[b];
-        const ceres::Matrix& numeric = results.local_numeric_jacobians[b];
-        const double scale = 1.0 + std::max(user.cwiseAbs().maxCoeff(),
-                                            numeric.cwiseAbs().maxCoeff());
-        EXPECT_LE((user - numeric).cwiseAbs().maxCoeff(),
-                  kGradientPrecision * scale)
-            << skeleton.joint(j).name << ", block " << b << "\n"
-            << results.error_log;
-      }
+      ExpectJacobiansMatchAtBlockScale(results, kGradientPrecision,
+                                       skeleton.joint(j).name);
     }
   }
 }

@@ -13,6 +13,7 @@
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/gradient_check.h"
 #include "tests/test_data.h"
 #include "tests/test_skeletons.h"
 
@@ -277,25 +278,15 @@ TEST(JointPositionResidual, GradientCheckerOnQuaternionManifold) {
       ceres::GradientChecker checker(cost, &manifolds,
                                      ceres::NumericDiffOptions());
       ceres::GradientChecker::ProbeResults results;
-      // Probe's own verdict is purely relative, so it flags exact zeros
-      // (e.g. an axial rotation about the bone, or the root's quaternion
-      // column of the root's own residual) where the differences give
-      // 1e-13. Compare its tangent-space Jacobians against the block scale.
+      // Judged at block scale, not by Probe's verdict: the exact zeros here
+      // include the root's quaternion column of the root's own residual.
       checker.Probe(blocks.data(), kGradientCheckerPrecision, &results);
       ASSERT_TRUE(results.return_value) << label;
       ASSERT_EQ(results.local_jacobians.size(), blocks.size());
       // The quaternion block lives in the 3-dimensional tangent space.
       ASSERT_EQ(results.local_jacobians[1].cols(), 3);
-      for (size_t b = 0; b < blocks.size(); ++b) {
-        const ceres::Matrix& user = results.local_jacobians[b];
-        const ceres::Matrix& numeric = results.local_numeric_jacobians[b];
-        const double scale = 1.0 + std::max(user.cwiseAbs().maxCoeff(),
-                                            numeric.cwiseAbs().maxCoeff());
-        EXPECT_LE((user - numeric).cwiseAbs().maxCoeff(),
-                  kGradientCheckerPrecision * scale)
-            << label << ", block " << b << "\n"
-            << results.error_log;
-      }
+      ExpectJacobiansMatchAtBlockScale(results, kGradientCheckerPrecision,
+                                       label);
     }
   });
 }
