@@ -34,6 +34,25 @@ const Skeleton& LoadSkeleton(const std::string& name) {
 
 const char* SkeletonName(int64_t which) { return which == 0 ? "hand" : "body"; }
 
+// Every joint observed at its position in a random pose, no noise.
+Observations ExactObservationsOfRandomPose(const Skeleton& skeleton,
+                                           Random* random) {
+  const Pose truth = RandomPose(skeleton, RandomPoseOptions(), random);
+  return SyntheticObservations(
+      skeleton, truth, SelectObservedJoints(skeleton, ObservedSet::kAll), 0.0,
+      random);
+}
+
+// The second Arg of the two-Arg benchmarks below.
+FkJacobian JacobianArg(const benchmark::State& state) {
+  return state.range(1) == 0 ? FkJacobian::kAutoDiff : FkJacobian::kAnalytic;
+}
+
+std::string SkeletonAndJacobianLabel(const benchmark::State& state) {
+  return std::string(SkeletonName(state.range(0))) +
+         (state.range(1) == 0 ? " autodiff" : " analytic");
+}
+
 void BM_ForwardKinematics(benchmark::State& state) {
   const Skeleton& skeleton = LoadSkeleton(SkeletonName(state.range(0)));
   Random random(1);
@@ -49,15 +68,12 @@ void BM_ForwardKinematics(benchmark::State& state) {
 void BM_ResidualsAndJacobian(benchmark::State& state) {
   const Skeleton& skeleton = LoadSkeleton(SkeletonName(state.range(0)));
   Random random(2);
-  const Pose truth = RandomPose(skeleton, RandomPoseOptions(), &random);
-  const Observations observations = SyntheticObservations(
-      skeleton, truth, SelectObservedJoints(skeleton, ObservedSet::kAll), 0.0,
-      &random);
+  const Observations observations =
+      ExactObservationsOfRandomPose(skeleton, &random);
   Pose pose = RandomPose(skeleton, RandomPoseOptions(), &random);
   ceres::Problem problem;
   IkProblemOptions problem_options;
-  problem_options.jacobian =
-      state.range(1) == 0 ? FkJacobian::kAutoDiff : FkJacobian::kAnalytic;
+  problem_options.jacobian = JacobianArg(state);
   AddIkProblem(skeleton, observations, problem_options, &pose, &problem);
   double cost = 0.0;
   std::vector<double> residuals;
@@ -67,20 +83,16 @@ void BM_ResidualsAndJacobian(benchmark::State& state) {
                      nullptr, &jacobian);
     benchmark::DoNotOptimize(jacobian.values.data());
   }
-  state.SetLabel(std::string(SkeletonName(state.range(0))) +
-                 (state.range(1) == 0 ? " autodiff" : " analytic"));
+  state.SetLabel(SkeletonAndJacobianLabel(state));
 }
 
 void BM_LocalSolveFromRandomStart(benchmark::State& state) {
   const Skeleton& skeleton = LoadSkeleton(SkeletonName(state.range(0)));
   Random random(3);
-  const Pose truth = RandomPose(skeleton, RandomPoseOptions(), &random);
-  const Observations observations = SyntheticObservations(
-      skeleton, truth, SelectObservedJoints(skeleton, ObservedSet::kAll), 0.0,
-      &random);
+  const Observations observations =
+      ExactObservationsOfRandomPose(skeleton, &random);
   LocalIkSolver::Options options;
-  options.jacobian =
-      state.range(1) == 0 ? FkJacobian::kAutoDiff : FkJacobian::kAnalytic;
+  options.jacobian = JacobianArg(state);
   uint64_t seed = 0;
   for (auto _ : state) {
     // A new random start each iteration, as in the paper's experiments.
@@ -91,8 +103,7 @@ void BM_LocalSolveFromRandomStart(benchmark::State& state) {
                                          &summary);
     benchmark::DoNotOptimize(summary.cost_mm);
   }
-  state.SetLabel(std::string(SkeletonName(state.range(0))) +
-                 (state.range(1) == 0 ? " autodiff" : " analytic"));
+  state.SetLabel(SkeletonAndJacobianLabel(state));
 }
 
 BENCHMARK(BM_ForwardKinematics)->Arg(0)->Arg(1);
