@@ -183,6 +183,22 @@ void RunTracking(const Setting& setting) {
       summary.cost_max_mm);
 }
 
+// How many poses fit exactly (<= exact_mm) with the best of the first k
+// starts of the first local method; `times` gets each pose's total time of
+// those k starts.
+int CountExactBestOfK(const std::vector<PoseResult>& results, int k,
+                      double exact_mm, std::vector<double>* times) {
+  int exact = 0;
+  times->clear();
+  for (const PoseResult& r : results) {
+    double best = 0.0, time = 0.0;
+    BestOfK(r.local[0].starts, k, &best, &time);
+    if (best <= exact_mm) ++exact;
+    times->push_back(time);
+  }
+  return exact;
+}
+
 int Run() {
   // ---- Settings. ---------------------------------------------------------
   std::vector<std::unique_ptr<Skeleton>> skeletons;
@@ -442,14 +458,9 @@ int Run() {
           LocalMethodToString(local_methods[0]));
       for (int k : {1, 5, 20}) {
         if (k > FLAGS_starts) continue;
-        int exact = 0;
         std::vector<double> times;
-        for (int p = 0; p < FLAGS_poses; ++p) {
-          double best = 0.0, time = 0.0;
-          BestOfK(results[p].local[0].starts, k, &best, &time);
-          if (best <= setting.exact_mm) ++exact;
-          times.push_back(time);
-        }
+        const int exact =
+            CountExactBestOfK(results, k, setting.exact_mm, &times);
         std::printf("| %d | %d/%d | %.3f |\n", k, exact, FLAGS_poses,
                     Median(times));
       }
@@ -470,15 +481,9 @@ int Run() {
       int needed = -1;
       std::vector<double> needed_times;
       for (int k = 1; k <= FLAGS_starts && needed < 0; ++k) {
-        int exact = 0;
         std::vector<double> times;
-        for (int p = 0; p < FLAGS_poses; ++p) {
-          double best = 0.0, time = 0.0;
-          BestOfK(results[p].local[0].starts, k, &best, &time);
-          if (best <= setting.exact_mm) ++exact;
-          times.push_back(time);
-        }
-        if (exact >= sdp_exact) {
+        if (CountExactBestOfK(results, k, setting.exact_mm, &times) >=
+            sdp_exact) {
           needed = k;
           needed_times = times;
         }
