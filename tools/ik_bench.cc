@@ -199,6 +199,12 @@ int CountExactBestOfK(const std::vector<PoseResult>& results, int k,
   return exact;
 }
 
+// The local runs' treatment of the joint limits, as the report names it.
+const char* LocalBaseline() {
+  return FLAGS_local_hard_limits ? "with hard limits"
+                                 : "with the eq. (16) penalty";
+}
+
 int Run() {
   // ---- Settings. ---------------------------------------------------------
   std::vector<std::unique_ptr<Skeleton>> skeletons;
@@ -396,9 +402,7 @@ int Run() {
     // ---- Summary table. ------------------------------------------------
     std::printf("\n## %s (%d poses, %d starts, exact <= %g mm, local %s)\n\n",
                 setting.Name().c_str(), FLAGS_poses, FLAGS_starts,
-                setting.exact_mm,
-                FLAGS_local_hard_limits ? "with hard limits"
-                                        : "with the eq. (16) penalty");
+                setting.exact_mm, LocalBaseline());
     std::printf(
         "| method | median %s | p90 | max | exact fits | median ms | "
         "certified |\n|---|---|---|---|---|---|---|\n",
@@ -452,10 +456,10 @@ int Run() {
     // ---- Best of K local starts vs SDP-IK. -----------------------------
     if (run_local) {
       std::printf(
-          "\nBest of K %s starts per pose (the practical "
+          "\nBest of K %s starts %s per pose (the practical "
           "alternative):\n\n| K | exact-fit poses | median total ms "
           "|\n|---|---|---|\n",
-          LocalMethodToString(local_methods[0]));
+          LocalMethodToString(local_methods[0]), LocalBaseline());
       for (int k : {1, 5, 20}) {
         if (k > FLAGS_starts) continue;
         std::vector<double> times;
@@ -490,18 +494,18 @@ int Run() {
       }
       if (needed > 0) {
         std::printf(
-            "Multi-start needs K = %d %s starts to match SDP-IK's "
+            "Multi-start needs K = %d %s starts %s to match SDP-IK's "
             "%d/%d exact fits: median %.3f ms vs SDP-IK %.3f ms "
             "(SDP-IK %s)\n",
-            needed, LocalMethodToString(local_methods[0]), sdp_exact,
-            FLAGS_poses, Median(needed_times), Median(sdp_total_ms),
+            needed, LocalMethodToString(local_methods[0]), LocalBaseline(),
+            sdp_exact, FLAGS_poses, Median(needed_times), Median(sdp_total_ms),
             Median(sdp_total_ms) < Median(needed_times) ? "faster" : "slower");
       } else {
         std::printf(
-            "Multi-start: best of %d %s starts never reaches "
+            "Multi-start: best of %d %s starts %s never reaches "
             "SDP-IK's %d/%d exact fits\n",
-            FLAGS_starts, LocalMethodToString(local_methods[0]), sdp_exact,
-            FLAGS_poses);
+            FLAGS_starts, LocalMethodToString(local_methods[0]),
+            LocalBaseline(), sdp_exact, FLAGS_poses);
       }
     }
     if (run_sdp && run_local) {
@@ -523,10 +527,10 @@ int Run() {
         }
       }
       std::printf(
-          "SDP-IK within %g mm of the best local start or better: "
+          "SDP-IK within %g mm of the best local start (%s) or better: "
           "%d/%d poses; certified %d, of which contradicted by a "
           "local start: %d\n",
-          setting.exact_mm, within, runs, certified, unsound);
+          setting.exact_mm, LocalBaseline(), within, runs, certified, unsound);
     }
     if (run_sdp && FLAGS_csdp_poses > 0) {
       // Agreement only where the SDP ran to convergence: after an early stop
