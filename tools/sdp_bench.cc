@@ -122,6 +122,29 @@ sdp::Solver::Options BenchOptions() {
   return options;
 }
 
+// RunCsdp --repeats times (none without --csdp), appending the wall
+// seconds to `seconds`; `objective` and `rss_kb` are the last run's (NaN and
+// 0 without runs). False if csdp could not run.
+bool RepeatCsdp(const std::string& file, std::vector<double>* seconds,
+                double* objective, long* rss_kb) {
+  *objective = NAN;
+  *rss_kb = 0;
+  for (int r = 0; !FLAGS_csdp.empty() && r < FLAGS_repeats; ++r) {
+    double s;
+    if (!RunCsdp(file, &s, objective, rss_kb)) return false;
+    seconds->push_back(s);
+  }
+  return true;
+}
+
+// One cold-started solve with BenchOptions(); returns its total seconds.
+double SolveColdSeconds(const sdp::Problem& problem,
+                        sdp::Solver::Summary* summary) {
+  sdp::Solution solution;
+  sdp::Solver::Solve(BenchOptions(), problem, &solution, summary);
+  return summary->total_time_seconds;
+}
+
 std::vector<std::string> ExpandFiles() {
   std::vector<std::string> files;
   std::stringstream ss(FLAGS_files);
@@ -163,7 +186,6 @@ int RunFiles() {
     std::cerr << "error: --files matched nothing\n";
     return 1;
   }
-  const bool use_csdp = !FLAGS_csdp.empty();
   std::map<std::string, std::vector<FileResult>> settings;
   std::cout << "repeats " << FLAGS_repeats << " (medians); agreement = |f - "
             << "f_csdp| / max(1, |f_csdp|)\n";
@@ -184,17 +206,11 @@ int RunFiles() {
     std::vector<double> ours_t, csdp_t;
     sdp::Solver::Summary summary;
     for (int r = 0; r < FLAGS_repeats; ++r) {
-      sdp::Solution solution;  // cold start every time
-      sdp::Solver::Solve(BenchOptions(), problem, &solution, &summary);
-      ours_t.push_back(summary.total_time_seconds);
+      ours_t.push_back(SolveColdSeconds(problem, &summary));
     }
-    double csdp_obj = NAN;
-    long csdp_rss = 0;
-    for (int r = 0; use_csdp && r < FLAGS_repeats; ++r) {
-      double s;
-      if (!RunCsdp(file, &s, &csdp_obj, &csdp_rss)) return 1;
-      csdp_t.push_back(s);
-    }
+    double csdp_obj;
+    long csdp_rss;
+    if (!RepeatCsdp(file, &csdp_t, &csdp_obj, &csdp_rss)) return 1;
     FileResult res;
     res.ours_ms = Median(ours_t) * 1e3;
     res.csdp_ms = Median(csdp_t) * 1e3;
@@ -311,19 +327,13 @@ int main(int argc, char** argv) {
       }
       parse_t.push_back(
           std::chrono::duration<double>(Clock::now() - t0).count());
-      sdp::Solution solution;  // cold start every time
-      sdp::Solver::Solve(BenchOptions(), problem, &solution, &summary);
-      ours_t.push_back(summary.total_time_seconds);
+      ours_t.push_back(SolveColdSeconds(problem, &summary));
     }
     struct rusage self;
     getrusage(RUSAGE_SELF, &self);
-    double csdp_obj = NAN;
-    long csdp_rss = 0;
-    for (int r = 0; use_csdp && r < FLAGS_repeats; ++r) {
-      double s;
-      if (!RunCsdp(file, &s, &csdp_obj, &csdp_rss)) return 1;
-      csdp_t.push_back(s);
-    }
+    double csdp_obj;
+    long csdp_rss;
+    if (!RepeatCsdp(file, &csdp_t, &csdp_obj, &csdp_rss)) return 1;
     std::ostringstream ranks;
     for (size_t k = 0; k < summary.final_ranks.size() && k < 2; ++k)
       ranks << (k ? "," : "") << summary.final_ranks[k];
