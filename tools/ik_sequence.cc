@@ -28,6 +28,7 @@
 #include "gflags/gflags.h"
 #include "tools/ik_output.h"
 #include "tools/sdp_ik_flags.h"
+#include "tools/svg.h"
 
 DECLARE_string(skeleton);
 DECLARE_string(observations);
@@ -434,10 +435,7 @@ int RunSequenceMode() {
     }
     const std::string json =
         ResultsToJson(*output_skeleton, "sequence", results);
-    std::FILE* file = std::fopen(FLAGS_output.c_str(), "wb");
-    if (file == nullptr ||
-        std::fwrite(json.data(), 1, json.size(), file) != json.size() ||
-        std::fclose(file) != 0) {
+    if (!WriteTextFile(FLAGS_output, json, nullptr)) {
       return Fail(FLAGS_output + ": cannot write the output file");
     }
     std::printf("ik_tool: wrote %s\n", FLAGS_output.c_str());

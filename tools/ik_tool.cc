@@ -280,10 +280,7 @@ int Run() {
   }
   if (!FLAGS_output.empty()) {
     const std::string json = ResultsToJson(skeleton, FLAGS_method, results);
-    std::FILE* file = std::fopen(FLAGS_output.c_str(), "wb");
-    if (file == nullptr ||
-        std::fwrite(json.data(), 1, json.size(), file) != json.size() ||
-        std::fclose(file) != 0) {
+    if (!WriteTextFile(FLAGS_output, json, nullptr)) {
       return Fail(FLAGS_output + ": cannot write the output file");
     }
     std::printf("ik_tool: wrote %s\n", FLAGS_output.c_str());
