@@ -178,11 +178,7 @@ bool BoneCalibration::Options::IsValid(std::string* error) const {
   }
   if (!(min_offset_mm >= 0.0)) return fail("min_offset_mm must be >= 0");
   std::string settings;
-  if (!internal::CheckCeresSettings(
-          limit_weight, max_iterations, max_time_seconds, function_tolerance,
-          gradient_tolerance, parameter_tolerance, &settings)) {
-    return fail(settings);
-  }
+  if (!internal::CheckCeresSettings(*this, &settings)) return fail(settings);
   if (num_threads < 1) return fail("num_threads must be >= 1");
   std::string inner;
   if (!initialisation.IsValid(&inner)) {

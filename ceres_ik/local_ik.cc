@@ -152,11 +152,7 @@ bool LocalIkSolver::Options::IsValid(std::string* error) const {
     return false;
   };
   std::string settings;
-  if (!internal::CheckCeresSettings(
-          limit_weight, max_iterations, max_time_seconds, function_tolerance,
-          gradient_tolerance, parameter_tolerance, &settings)) {
-    return fail(settings);
-  }
+  if (!internal::CheckCeresSettings(*this, &settings)) return fail(settings);
   if (num_starts < 1) return fail("num_starts must be >= 1");
   if (hard_limits && method != LocalMethod::kLevenbergMarquardt &&
       method != LocalMethod::kDogleg) {

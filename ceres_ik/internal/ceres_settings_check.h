@@ -31,6 +31,15 @@ inline bool CheckCeresSettings(double limit_weight, int max_iterations,
   return false;
 }
 
+// The same on the fields of the same names of an Options struct.
+template <typename Options>
+bool CheckCeresSettings(const Options& options, std::string* message) {
+  return CheckCeresSettings(
+      options.limit_weight, options.max_iterations, options.max_time_seconds,
+      options.function_tolerance, options.gradient_tolerance,
+      options.parameter_tolerance, message);
+}
+
 }  // namespace internal
 }  // namespace ceres_ik
 
