@@ -325,11 +325,7 @@ void BoneCalibration::Calibrate(const Options& options,
           solver_options.sparse_linear_algebra_library_type)) {
     solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
   }
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.max_solver_time_in_seconds = options.max_time_seconds;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = options.gradient_tolerance;
-  solver_options.parameter_tolerance = options.parameter_tolerance;
+  internal::SetCeresSettings(options, &solver_options);
   solver_options.num_threads = options.num_threads;
   solver_options.logging_type = ceres::SILENT;
   ceres::Solver::Summary ceres_summary;

@@ -28,11 +28,7 @@ constexpr internal::EnumName<LocalMethod> kMethodNames[] = {
 
 ceres::Solver::Options CeresOptions(const LocalIkSolver::Options& options) {
   ceres::Solver::Options ceres_options;
-  ceres_options.max_num_iterations = options.max_iterations;
-  ceres_options.max_solver_time_in_seconds = options.max_time_seconds;
-  ceres_options.function_tolerance = options.function_tolerance;
-  ceres_options.gradient_tolerance = options.gradient_tolerance;
-  ceres_options.parameter_tolerance = options.parameter_tolerance;
+  internal::SetCeresSettings(options, &ceres_options);
   ceres_options.logging_type = ceres::SILENT;
   ceres_options.minimizer_progress_to_stdout = false;
   ceres_options.num_threads = 1;

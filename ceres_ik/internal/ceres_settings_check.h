@@ -1,10 +1,13 @@
-// The checks every Options struct that drives a Ceres solve shares: one
-// wording of the messages, one place to change a rule.
+// The settings every Options struct that drives a Ceres solve shares: one
+// check (one wording of the messages, one place to change a rule) and one
+// copy into ceres::Solver::Options.
 #ifndef CERES_IK_INTERNAL_CERES_SETTINGS_CHECK_H_
 #define CERES_IK_INTERNAL_CERES_SETTINGS_CHECK_H_
 
 #include <cmath>
 #include <string>
+
+#include "ceres/solver.h"
 
 namespace ceres_ik {
 namespace internal {
@@ -38,6 +41,18 @@ bool CheckCeresSettings(const Options& options, std::string* message) {
       options.limit_weight, options.max_iterations, options.max_time_seconds,
       options.function_tolerance, options.gradient_tolerance,
       options.parameter_tolerance, message);
+}
+
+// Copies the iteration and time limits and the three tolerances of an
+// Options struct into `solver_options`; leaves every other field alone.
+template <typename Options>
+void SetCeresSettings(const Options& options,
+                      ceres::Solver::Options* solver_options) {
+  solver_options->max_num_iterations = options.max_iterations;
+  solver_options->max_solver_time_in_seconds = options.max_time_seconds;
+  solver_options->function_tolerance = options.function_tolerance;
+  solver_options->gradient_tolerance = options.gradient_tolerance;
+  solver_options->parameter_tolerance = options.parameter_tolerance;
 }
 
 }  // namespace internal
