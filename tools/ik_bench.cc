@@ -128,9 +128,9 @@ struct PoseResult {
   double csdp_value = std::numeric_limits<double>::quiet_NaN();
 };
 
-// Runs csdp on `file`; returns wall ms and the optimum of our minimisation
-// (csdp prints the negated value, docs/sdp_solver.md).
-// csdp on the exported file; `value` is the minimum (WriteSdpa negates).
+// Runs csdp on the exported `file`; `ms` is its wall time and `value` the
+// optimum of our minimisation (WriteSdpa negates the objective, so csdp
+// prints the negated value, docs/sdp_solver.md).
 bool RunCsdp(const std::string& file, double* ms, double* value) {
   const sdp::CsdpRun run = sdp::RunCsdp(file);
   *ms = run.wall_ms;
@@ -357,7 +357,7 @@ int Run() {
     }
     std::remove(tmp_sdpa.c_str());
 
-    // ---- Reference for normalised costs (Sec. 5.3): best LM start. -----
+    // ---- Reference for normalised costs (Sec. 5.3): best local start. --
     std::vector<double> reference(FLAGS_poses,
                                   std::numeric_limits<double>::infinity());
     for (int p = 0; p < FLAGS_poses; ++p) {
