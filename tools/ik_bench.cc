@@ -164,6 +164,9 @@ void RunTracking(const Setting& setting) {
   SequenceSolver::Options options;
   options.chunk_size = 0;  // One chunk: SDP-IK on frame 0 only.
   options.exact_fit_tolerance_mm = setting.exact_mm;
+  // Reseed (SDP-IK) where tracking misses the setting's exact fit, not only
+  // above the default 0.1 mm floor (the hand's exact fit is 0.01 mm).
+  options.reseed_absolute_mm = setting.exact_mm;
   std::vector<double> rates;
   SequenceSolver::Summary summary;
   for (int run = 0; run < std::max(1, FLAGS_tracking_runs); ++run) {
