@@ -749,6 +749,9 @@ bool SolveRun::EscapeSaddle() {
   std::vector<int> old_rank(K);
   for (int k = 0; k < K; ++k) old_rank[k] = model_.block(k).rank;
   std::vector<char> escape(K, 0);
+  // Lambda at the old ranks, formed before any rank is raised (Y(x, k) of a
+  // raised block would read past its old extent).
+  std::vector<std::vector<Eigen::MatrixXd>> lambdas;
   for (int k = 0; k < K; ++k) {
     const Block& b = model_.block(k);
     if (cert_.lambda_min[k] >= lmin_tol) continue;
@@ -760,8 +763,9 @@ bool SolveRun::EscapeSaddle() {
         // (below -max(tol, 0.1 |lambda_min|)): one level per missing
         // direction instead of one per column (hand_all_noisy_1: rank 5
         // -> 7 in one level).
-        const Eigen::MatrixXd Sd = Eigen::MatrixXd(
-            SlackMatrix(model_, k, y_, GroupMultipliers(model_, x_old, y_)[k]));
+        if (lambdas.empty()) lambdas = GroupMultipliers(model_, x_old, y_);
+        const Eigen::MatrixXd Sd =
+            Eigen::MatrixXd(SlackMatrix(model_, k, y_, lambdas[k]));
         const Eigen::VectorXd ev =
             Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
                 Sd, Eigen::EigenvaluesOnly)
