@@ -101,6 +101,17 @@ int StiefelProductRank(const Block& b) {
   return std::min(b.n, p + 2);
 }
 
+internal::TrustRegionOptions TrustRegionSettings(
+    const Solver::Options& options) {
+  internal::TrustRegionOptions tr;
+  tr.preconditioner = options.preconditioner;
+  tr.preconditioner_curvature = options.preconditioner_curvature;
+  tr.preconditioner_refresh = options.preconditioner_refresh;
+  tr.stall_window = options.stall_window;
+  tr.stall_fraction = options.stall_fraction;
+  return tr;
+}
+
 // How an outer iteration (and with it a staircase level) ended.
 enum class Step {
   kContinue,  // next outer iteration
@@ -121,7 +132,7 @@ class SolveRun {
         summary_(summary),
         t0_(Clock::now()),
         lbfgs_(model_, options.lbfgs_memory),
-        trust_region_(model_),
+        trust_region_(model_, TrustRegionSettings(options)),
         kkt_(model_, options.verbosity) {}
 
   void Run();
@@ -533,8 +544,8 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
       LOG(INFO) << "  outer " << outer << ": saddle, climbing early";
     return Step::kSaddle;
   }
-  const bool inner_converged =
-      kkt_converged || grad_norm <= tol * 1.0001 || ir.iterations < budget;
+  const bool inner_converged = kkt_converged || grad_norm <= tol * 1.0001 ||
+                               (ir.iterations < budget && !ir.stalled);
   if (infeas_ <= options_.feasibility_tolerance &&
       (model_.num_alm() == 0 || tol <= grad_tol_level_ * 1.0001 ||
        infeas_ <= 0.1 * options_.feasibility_tolerance || kkt_converged)) {
@@ -877,6 +888,7 @@ void SolveRun::FillSummary() {
   for (const Block& b : model_.blocks())
     summary_->final_ranks.push_back(b.rank);
   summary_->certificate_time_seconds = certificate_time_;
+  summary_->cg_iterations = trust_region_.cg_iterations();
 }
 
 void SolveRun::UserSolution(const Eigen::VectorXd& x, Solution* out) const {

@@ -94,6 +94,24 @@ class Solver {
     InnerSolverType inner_solver = InnerSolverType::kAutomatic;
     // L-BFGS memory.
     int lbfgs_memory = 8;
+    // Trust region (docs/sdp_solver.md Sec. 3.3): truncated CG
+    // preconditioned by M = I + (sigma / c) J_t^T J_t (the penalty part of
+    // the Hessian, J_t the tangent-projected constraint Jacobian, applied
+    // by a sparse Cholesky factorisation of c / sigma I + J_t J_t^T), with
+    // c = preconditioner_curvature * the RMS eigenvalue of 2 S_lambda; not
+    // used when J_t is much denser than the data (a large block with a trace
+    // group or a^T Y = 0). Formed anew after preconditioner_refresh accepted
+    // steps and when sigma changes.
+    bool preconditioner = true;
+    double preconditioner_curvature = 0.3;
+    int preconditioner_refresh = 3;
+    // A preconditioned trust-region inner solve also stops when, checked
+    // every stall_window steps (0: never), its best gradient norm did not
+    // halve over the last window and L fell by less than stall_fraction of
+    // its decrease in this solve (then the multipliers are updated as
+    // usual; such a solve does not count as converged for the saddle test).
+    int stall_window = 20;
+    double stall_fraction = 0.05;
     // Outer (multiplier update) iterations per staircase level.
     int max_outer_iterations = 200;
     // Total inner iterations over the whole solve.
@@ -190,6 +208,8 @@ class Solver {
     int outer_iterations = 0;
     int inner_iterations = 0;
     int kkt_iterations = 0;  // Newton-KKT steps (Sec. 3.2)
+    // Truncated-CG steps (Hessian-vector products) of the trust region.
+    long cg_iterations = 0;
     double total_time_seconds = 0.0;
     double certificate_time_seconds = 0.0;
     int num_blocks = 0;

@@ -46,6 +46,14 @@ bool Solver::Options::IsValid(std::string* error) const {
   if (max_kkt_iterations < 1) return fail("max_kkt_iterations must be >= 1");
   if (dense_eigen_max_size < 0)
     return fail("dense_eigen_max_size must be >= 0");
+  if (!(preconditioner_curvature > 0.0) ||
+      !std::isfinite(preconditioner_curvature))
+    return fail("preconditioner_curvature must be finite and > 0");
+  if (preconditioner_refresh < 1)
+    return fail("preconditioner_refresh must be >= 1");
+  if (stall_window < 0) return fail("stall_window must be >= 0");
+  if (!(stall_fraction >= 0.0 && stall_fraction < 1.0))
+    return fail("stall_fraction must be in [0, 1)");
   if (verbosity < 0) return fail("verbosity must be >= 0");
   for (size_t i = 0; i < callbacks.size(); ++i) {
     if (callbacks[i] == nullptr)

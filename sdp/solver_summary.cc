@@ -85,6 +85,8 @@ std::string Solver::Summary::FullReport() const {
   os << "\n  final ranks           " << FormatRanks(final_ranks) << "\n";
   os << "  outer iterations      " << outer_iterations << "\n";
   os << "  inner iterations      " << inner_iterations << "\n";
+  os << "  CG steps              " << cg_iterations << "\n";
+  os << "  Newton-KKT steps      " << kkt_iterations << "\n";
   os << "  time (ms)             " << total_time_seconds * 1e3
      << " (certificate " << certificate_time_seconds * 1e3 << ")\n";
   os << "  staircase levels      " << levels.size() << "\n";

@@ -1,5 +1,7 @@
 #include "sdp/internal/hessian.h"
 
+#include <cmath>
+
 namespace ceres_ik {
 namespace sdp {
 namespace internal {
@@ -14,6 +16,20 @@ void AugmentedLagrangianHessian::Linearize(const Eigen::VectorXd& x,
   const Eigen::VectorXd lambda = y - sigma * residual;
   model_.Coefficients(lambda, &coef_);
   model_.Weingarten(x, grad_e, &wein_);
+}
+
+double AugmentedLagrangianHessian::CurvatureScale() const {
+  double s2 = 0.0;
+  int n = 0;
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    n += b.n;
+    for (size_t p = 0; p < b.prow.size(); ++p) {
+      const double c = 2.0 * coef_[k][p];
+      s2 += (b.prow[p] == b.pcol[p] ? 1.0 : 2.0) * c * c;
+    }
+  }
+  return n > 0 ? std::sqrt(s2 / n) : 0.0;
 }
 
 void AugmentedLagrangianHessian::Apply(const Eigen::VectorXd& u,

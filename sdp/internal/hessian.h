@@ -27,6 +27,10 @@ class AugmentedLagrangianHessian {
                  double sigma, const Eigen::VectorXd& residual,
                  const Eigen::VectorXd& grad_e);
 
+  // RMS eigenvalue of 2 S_lambda, sqrt(sum_k ||2 S_k||_F^2 / sum_k n_k): the
+  // curvature scale of the Hessian without its penalty term.
+  double CurvatureScale() const;
+
   // *out = Hess L[u] (a tangent vector).
   void Apply(const Eigen::VectorXd& u, Eigen::VectorXd* out);
 

@@ -19,6 +19,7 @@ struct InnerResult {
   double value = 0.0;          // L at exit
   bool numerical_failure = false;
   bool stopped = false;  // InnerObserver::Continue returned false
+  bool stalled = false;  // no progress of the gradient norm
 };
 
 // Sees the iterate after every inner iteration (accepted or not); false

@@ -18,26 +18,28 @@ void ProjectToTangent(const Block& b, const ConstFactor& Yk, Factor Vk) {
     Vk -= b.lin * beta.transpose();
     return;
   }
-  for (const Group& g : b.groups) {
-    if (g.trace) {
-      Vk -= (Vk.cwiseProduct(Yk).sum() / g.scale) * Yk;
-    } else if (g.size == 1) {
-      const double a = Vk.row(g.start).dot(Yk.row(g.start)) / g.scale;
-      Vk.row(g.start) -= a * Yk.row(g.start);
+  for (const Group& g : b.groups) ProjectGroup(g, Yk, Vk);
+}
+
+void ProjectGroup(const Group& g, const ConstFactor& Yk, Factor Vk) {
+  if (g.trace) {
+    Vk -= (Vk.cwiseProduct(Yk).sum() / g.scale) * Yk;
+  } else if (g.size == 1) {
+    const double a = Vk.row(g.start).dot(Yk.row(g.start)) / g.scale;
+    Vk.row(g.start) -= a * Yk.row(g.start);
+  } else {
+    const auto YI = Yk.middleRows(g.start, g.size);
+    auto VI = Vk.middleRows(g.start, g.size);
+    if (g.size <= kSmallGroup) {
+      // Stack storage: this runs 1-3 times per Hessian-vector product.
+      SmallMatrix M(g.size, g.size);
+      M.noalias() = VI * YI.transpose();
+      SmallMatrix sym = (0.5 / g.scale) * (M + M.transpose());
+      VI.noalias() -= sym * YI;
     } else {
-      const auto YI = Yk.middleRows(g.start, g.size);
-      auto VI = Vk.middleRows(g.start, g.size);
-      if (g.size <= kSmallGroup) {
-        // Stack storage: this runs 1-3 times per Hessian-vector product.
-        SmallMatrix M(g.size, g.size);
-        M.noalias() = VI * YI.transpose();
-        SmallMatrix sym = (0.5 / g.scale) * (M + M.transpose());
-        VI.noalias() -= sym * YI;
-      } else {
-        Eigen::MatrixXd M = VI * YI.transpose();
-        const Eigen::MatrixXd sym = 0.5 * (M + M.transpose()) / g.scale;
-        VI -= sym * YI;
-      }
+      Eigen::MatrixXd M = VI * YI.transpose();
+      const Eigen::MatrixXd sym = 0.5 * (M + M.transpose()) / g.scale;
+      VI -= sym * YI;
     }
   }
 }

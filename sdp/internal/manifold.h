@@ -23,6 +23,9 @@ using Factor = Eigen::Map<RowMatrix>;
 // V_k <- P_Y(V_k): V_I -= sym(V_I Y_I^T) Y_I / t per group (eq. 5a with
 // Block::lin).
 void ProjectToTangent(const Block& b, const ConstFactor& Yk, Factor Vk);
+// The same for the rows of one group (not for blocks with Block::lin; a
+// trace group acts on the whole block).
+void ProjectGroup(const Group& g, const ConstFactor& Yk, Factor Vk);
 
 // Y_k <- R(Y_k): the polar factor sqrt(t) (Y_I Y_I^T)^{-1/2} Y_I per group,
 // normalisation for one row and the Frobenius sphere, alternating

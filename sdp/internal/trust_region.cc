@@ -8,6 +8,62 @@ namespace ceres_ik {
 namespace sdp {
 namespace internal {
 
+TrustRegionSolver::TrustRegionSolver(const Model& model,
+                                     const TrustRegionOptions& options)
+    : model_(model),
+      options_(options),
+      hessian_(model),
+      preconditioner_(model) {}
+
+double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
+                                       const Eigen::VectorXd& g,
+                                       Eigen::VectorXd* eta,
+                                       Eigen::VectorXd* heta) {
+  const int nv = model_.num_vars();
+  eta->setZero(nv);
+  heta->setZero(nv);
+  r_ = g;
+  const double r0 = r_.norm();
+  // A preconditioner formed at an earlier iterate is projected onto the
+  // current tangent space (P M^{-1} P stays positive definite there).
+  const bool stale = prec_age_ > 0;
+  preconditioner_.Apply(r_, &z_);
+  if (stale) model_.Project(x, &z_);
+  double z_r = z_.dot(r_);
+  double d_pd = z_r, e_pd = 0.0, e_pe = 0.0;
+  dlt_ = -z_;
+  const int max_cg = std::min(nv, 500);
+  const double rad2 = radius_ * radius_;
+  for (int cg = 0; cg < max_cg; ++cg) {
+    hessian_.Apply(dlt_, &hd_);
+    ++cg_iterations_;
+    const double kappa = dlt_.dot(hd_);
+    const double alpha = z_r / kappa;
+    const double e_pe_new = e_pe + 2.0 * alpha * e_pd + alpha * alpha * d_pd;
+    if (kappa <= 0.0 || e_pe_new >= rad2) {
+      const double tau =
+          (-e_pd + std::sqrt(e_pd * e_pd + d_pd * (rad2 - e_pe))) / d_pd;
+      *eta += tau * dlt_;
+      *heta += tau * hd_;
+      return e_pe + 2.0 * tau * e_pd + tau * tau * d_pd;
+    }
+    e_pe = e_pe_new;
+    *eta += alpha * dlt_;
+    *heta += alpha * hd_;
+    r_ += alpha * hd_;
+    if (r_.norm() <= r0 * std::min(r0, 0.1)) break;
+    preconditioner_.Apply(r_, &z_);
+    if (stale) model_.Project(x, &z_);
+    const double z_r_old = z_r;
+    z_r = z_.dot(r_);
+    const double beta = z_r / z_r_old;
+    dlt_ = -z_ + beta * dlt_;
+    e_pd = beta * (e_pd + alpha * d_pd);
+    d_pd = z_r + beta * beta * d_pd;
+  }
+  return e_pe;
+}
+
 void TrustRegionSolver::TruncatedCg(const Eigen::VectorXd& g,
                                     Eigen::VectorXd* eta,
                                     Eigen::VectorXd* heta) {
@@ -59,6 +115,7 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
   for (const Block& b : model_.blocks()) delta_bar += b.n;
   delta_bar = std::sqrt(delta_bar);
   if (radius_ <= 0.0) radius_ = delta_bar / 8.0;
+  prec_valid_ = false;  // formed anew in every solve
   Eigen::VectorXd eta(nv), heta(nv), x_new(nv), grad_new(nv), res_new;
   for (int it = 0; it < max_iterations; ++it) {
     g = grad_e;
@@ -71,8 +128,43 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     }
     if (res.gradient_norm <= tolerance) return res;
     if (Clock::now() > deadline) return res;
+    if (options_.stall_window > 0) {
+      // Stall: the best gradient norm did not halve over the last window
+      // and L fell by less than stall_fraction of its decrease in this
+      // solve (a long curved valley of the exact-fit IK relaxations:
+      // thousands of radius-limited steps of ~1e-13 each). Only while the
+      // preconditioner is in use: without it the test changed control1's
+      // path to 13 staircase levels and no convergence.
+      if (it == 0) f_start_ = f;
+      window_best_ = it == 0 ? res.gradient_norm
+                             : std::min(window_best_, res.gradient_norm);
+      if (it % options_.stall_window == 0) {
+        if (it > 0 && prec_valid_ && !(window_best_ < 0.5 * window_start_) &&
+            !(window_f_ - f > options_.stall_fraction * (f_start_ - f))) {
+          res.stalled = true;
+          return res;
+        }
+        window_start_ = window_best_;
+        window_f_ = f;
+      }
+    }
     hessian_.Linearize(*x, y, sigma, residual, grad_e);
-    TruncatedCg(g, &eta, &heta);
+    double eta_norm2 = -1.0;  // ||eta||_M^2 when preconditioned
+    if (options_.preconditioner && model_.num_alm() > 0) {
+      if (!prec_valid_ || sigma != prec_sigma_ ||
+          prec_age_ >= options_.preconditioner_refresh) {
+        prec_age_ = 0;
+        prec_sigma_ = sigma;
+        prec_valid_ = preconditioner_.Setup(
+            *x, sigma,
+            options_.preconditioner_curvature * hessian_.CurvatureScale());
+      }
+    }
+    if (prec_valid_) {
+      eta_norm2 = TruncatedPcg(*x, g, &eta, &heta);
+    } else {
+      TruncatedCg(g, &eta, &heta);
+    }
     const double model_decrease = -(g.dot(eta) + 0.5 * eta.dot(heta));
     x_new = *x + eta;
     model_.Retract(&x_new);
@@ -83,10 +175,13 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     ++res.iterations;
     if (!(rho >= 0.25) || !std::isfinite(f_new)) {
       radius_ *= 0.25;
-    } else if (rho > 0.75 && eta.norm() >= 0.99 * radius_) {
+    } else if (rho > 0.75 &&
+               (eta_norm2 >= 0.0 ? std::sqrt(eta_norm2) : eta.norm()) >=
+                   0.99 * radius_) {
       radius_ = std::min(2.0 * radius_, delta_bar);
     }
     if (rho > 0.1 && std::isfinite(f_new) && model_decrease > 0.0) {
+      ++prec_age_;
       x->swap(x_new);
       grad_e.swap(grad_new);
       residual.swap(res_new);

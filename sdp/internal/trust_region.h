@@ -9,19 +9,34 @@
 #include "sdp/internal/hessian.h"
 #include "sdp/internal/inner_solver.h"
 #include "sdp/internal/model.h"
+#include "sdp/internal/preconditioner.h"
 
 namespace ceres_ik {
 namespace sdp {
 namespace internal {
 
+struct TrustRegionOptions {
+  // Preconditioned truncated CG (PenaltyPreconditioner) where it applies;
+  // its c = preconditioner_curvature * RMS eigenvalue of 2 S_lambda, formed
+  // anew after preconditioner_refresh accepted steps or a new sigma.
+  bool preconditioner = true;
+  double preconditioner_curvature = 0.3;
+  int preconditioner_refresh = 3;
+  // Stall test every stall_window steps (0: none), see Minimize.
+  int stall_window = 20;
+  double stall_fraction = 0.05;
+};
+
 class TrustRegionSolver : public InnerSolver {
  public:
   // `model` must outlive the solver.
-  explicit TrustRegionSolver(const Model& model)
-      : model_(model), hessian_(model) {}
+  TrustRegionSolver(const Model& model, const TrustRegionOptions& options);
 
   // The radius carries over calls (ResetRadius: sqrt(sum_k n_k) / 8 at the
-  // next call).
+  // next call). Also returns (InnerResult::stalled) when, checked every
+  // stall_window steps, the best gradient norm did not halve over the last
+  // window and L fell by less than stall_fraction of its decrease in this
+  // call.
   InnerResult Minimize(Eigen::VectorXd* x, const Eigen::VectorXd& y,
                        double sigma, double tolerance, int max_iterations,
                        Clock::time_point deadline,
@@ -37,12 +52,25 @@ class TrustRegionSolver : public InnerSolver {
   // Hess eta.
   void TruncatedCg(const Eigen::VectorXd& g, Eigen::VectorXd* eta,
                    Eigen::VectorXd* heta);
+  // The same with the preconditioner M (PenaltyPreconditioner, formed by
+  // the caller) and the trust region in the M-norm (Steihaug-Toint with the
+  // M-norm recurrences); x is the current iterate. Returns ||eta||_M^2.
+  double TruncatedPcg(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
+                      Eigen::VectorXd* eta, Eigen::VectorXd* heta);
 
   const Model& model_;
+  TrustRegionOptions options_;
   AugmentedLagrangianHessian hessian_;
+  PenaltyPreconditioner preconditioner_;
   double radius_ = 0.0;
   long cg_iterations_ = 0;
-  Eigen::VectorXd eta_try_, r_, dlt_, hd_;  // CG scratch
+  bool prec_valid_ = false;
+  int prec_age_ = 0;  // accepted steps since the preconditioner was formed
+  double prec_sigma_ = 0.0;
+  // Stall test state (Minimize).
+  double window_start_ = 0.0, window_best_ = 0.0, window_f_ = 0.0;
+  double f_start_ = 0.0;
+  Eigen::VectorXd eta_try_, r_, dlt_, hd_, z_;  // CG scratch
 };
 
 }  // namespace internal

@@ -515,6 +515,30 @@ TEST(Solver, ExactIkFitCertifiesWithTrivialDual) {
   EXPECT_GE(sum.dual_bound, sum.primal_objective - kBoundRoundOff);
 }
 
+// The preconditioned truncated CG (docs/sdp_solver.md Sec. 3.3) changes the
+// path, not the answer: on the exported IK instance both runs certify the
+// optimum 0 (csdp: -5.7e-11).
+TEST(Solver, PreconditionerOnAndOffReachTheSameCertifiedOptimum) {
+  Problem p;
+  std::string error;
+  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
+                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
+                       &p, &error))
+      << error;
+  for (bool preconditioner : {false, true}) {
+    SCOPED_TRACE(preconditioner ? "preconditioned" : "plain CG");
+    Solver::Options options;
+    options.max_time_seconds = 20.0;
+    options.preconditioner = preconditioner;
+    Solution s;
+    const Solver::Summary sum = SolveOrDie(p, &s, options);
+    EXPECT_NEAR(sum.primal_objective, 0.0, kObjectiveTolerance);
+    EXPECT_GE(sum.dual_bound, -kBoundRoundOff);
+    EXPECT_GE(sum.dual_bound, sum.primal_objective - kBoundRoundOff);
+    EXPECT_GT(sum.cg_iterations, 0);
+  }
+}
+
 // diag(X) = 1 on the manifold and X_01, X_02, X_12 fixed by ALM constraints
 // to the Gram matrix of three unit vectors in the plane, so X is the only
 // feasible point and the optimum (a minimisation) is <C, X> in closed form.
@@ -704,6 +728,27 @@ TEST(Solver, ContinuingCallbacksDoNotChangeTheSolve) {
     EXPECT_EQ(plain.factors[0], observed.factors[0]);
     EXPECT_EQ(plain.y, observed.y);
   }
+}
+
+TEST(Solver, InvalidTrustRegionOptions) {
+  std::string error;
+  Solver::Options options;
+  options.preconditioner_curvature = 0.0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("preconditioner_curvature"), std::string::npos);
+  options = Solver::Options();
+  options.preconditioner_refresh = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("preconditioner_refresh"), std::string::npos);
+  options = Solver::Options();
+  options.stall_fraction = 1.0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("stall_fraction"), std::string::npos);
+  options = Solver::Options();
+  options.stall_window = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("stall_window"), std::string::npos);
+  EXPECT_TRUE(Solver::Options().IsValid(&error));
 }
 
 TEST(Solver, InvalidCallbackOptions) {

@@ -1,0 +1,195 @@
+#include "sdp/internal/preconditioner.h"
+
+#include <algorithm>
+#include <tuple>
+#include <vector>
+
+#include "sdp/internal/manifold.h"
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+namespace {
+constexpr double kMaxJacobianRatio = 2.0;
+}  // namespace
+
+void PenaltyPreconditioner::BuildStructure() {
+  const int m = model_.num_alm(), K = model_.num_blocks();
+  ranks_.assign(K, 0);
+  for (int k = 0; k < K; ++k) ranks_[k] = model_.block(k).rank;
+  // A trace group or a^T Y = 0 couples all rows of a block in the
+  // projection, so J_t is dense on such a block. Used only while applying
+  // M^{-1} costs about as much as a Hessian-vector product: nnz(J_t) <=
+  // kMaxJacobianRatio sum_k (positions + constraint entries) r_k (IK hand:
+  // 0.97; theta1, trace sphere: 3.8, and the Woodbury solve then cost more
+  // than it saved, 1.3 -> 4.2 s).
+  long budget = 0;
+  std::vector<char> whole(K, 0);
+  for (int k = 0; k < K; ++k) {
+    const Block& b = model_.block(k);
+    budget += static_cast<long>(b.prow.size() + b.cidx.size()) * b.rank;
+    whole[k] = b.lin.size() > 0;
+    for (const Group& g : b.groups) whole[k] = whole[k] || g.trace;
+  }
+  // Terms per constraint (the transpose of the blocks' position lists).
+  std::vector<std::vector<Term>> terms(m);
+  for (int k = 0; k < K; ++k) {
+    const Block& b = model_.block(k);
+    for (size_t p = 0; p < b.prow.size(); ++p) {
+      const int i = b.prow[p], j = b.pcol[p];
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        Term t;
+        t.block = k;
+        t.i = i;
+        t.j = j;
+        t.v = (i == j ? 1.0 : 2.0) * b.cval[q];
+        terms[b.cidx[q]].push_back(t);
+      }
+    }
+  }
+  term_start_.assign(1, 0);
+  terms_.clear();
+  unit_start_.assign(1, 0);
+  units_.clear();
+  long num_values = 0;
+  for (int a = 0; a < m; ++a) {
+    std::vector<std::tuple<int, int, int, int>> units;  // block, start, ...
+    for (const Term& t : terms[a]) {
+      terms_.push_back(t);
+      const Block& b = model_.block(t.block);
+      for (int row : {t.i, t.j}) {
+        if (whole[t.block]) {
+          units.emplace_back(t.block, 0, b.n, -2);
+        } else if (b.row_group[row] >= 0) {
+          const Group& g = b.groups[b.row_group[row]];
+          units.emplace_back(t.block, g.start, g.size, b.row_group[row]);
+        } else {
+          units.emplace_back(t.block, row, 1, -1);
+        }
+      }
+    }
+    term_start_.push_back(static_cast<int>(terms_.size()));
+    std::sort(units.begin(), units.end());
+    units.erase(std::unique(units.begin(), units.end()), units.end());
+    for (const auto& u : units) {
+      Unit unit;
+      std::tie(unit.block, unit.start, unit.size, unit.group) = u;
+      const Block& b = model_.block(unit.block);
+      unit.var_begin = b.offset + unit.start * b.rank;
+      unit.length = unit.size * b.rank;
+      unit.value_begin = static_cast<int>(num_values);
+      num_values += unit.length;
+      units_.push_back(unit);
+    }
+    unit_start_.push_back(static_cast<int>(units_.size()));
+    if (num_values > kMaxJacobianRatio * budget) break;
+  }
+  applicable_ = num_values <= kMaxJacobianRatio * budget;
+  if (!applicable_) {
+    terms_.clear();
+    units_.clear();
+    return;
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(num_values);
+  for (int a = 0; a < m; ++a) {
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
+      for (int v = 0; v < units_[u].length; ++v)
+        trip.emplace_back(a, units_[u].var_begin + v, 1.0);
+    }
+  }
+  jt_.resize(m, model_.num_vars());
+  jt_.setFromTriplets(trip.begin(), trip.end());
+  scratch_.resize(K);
+  for (int k = 0; k < K; ++k)
+    scratch_[k].setZero(model_.block(k).n, model_.block(k).rank);
+  analyzed_nonzeros_ = -1;
+}
+
+bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
+                                  double c) {
+  const int m = model_.num_alm(), K = model_.num_blocks();
+  if (m == 0) return false;
+  bool same = static_cast<int>(ranks_.size()) == K;
+  for (int k = 0; same && k < K; ++k) same = ranks_[k] == model_.block(k).rank;
+  if (!same || (applicable_ && jt_.cols() != model_.num_vars()))
+    BuildStructure();
+  if (!applicable_) return false;
+  double* values = jt_.valuePtr();
+  for (int a = 0; a < m; ++a) {
+    for (int t = term_start_[a]; t < term_start_[a + 1]; ++t) {
+      const Term& term = terms_[t];
+      const auto Yk = model_.Y(x, term.block);
+      RowMatrix& V = scratch_[term.block];
+      V.row(term.i) += term.v * Yk.row(term.j);
+      V.row(term.j) += term.v * Yk.row(term.i);
+    }
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
+      const Unit& unit = units_[u];
+      const Block& b = model_.block(unit.block);
+      const auto Yk = model_.Y(x, unit.block);
+      RowMatrix& V = scratch_[unit.block];
+      Factor Vk(V.data(), V.rows(), V.cols());
+      if (unit.group == -2) {
+        ProjectToTangent(b, Yk, Vk);
+      } else if (unit.group >= 0) {
+        ProjectGroup(b.groups[unit.group], Yk, Vk);
+      }
+      const int len = unit.size * b.rank;
+      Eigen::Map<Eigen::VectorXd>(values, len) =
+          Eigen::Map<const Eigen::VectorXd>(V.data() + unit.start * b.rank,
+                                            len);
+      values += len;
+    }
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
+      const Unit& unit = units_[u];
+      scratch_[unit.block].middleRows(unit.start, unit.size).setZero();
+    }
+  }
+  gram_ = jt_ * jt_.transpose();
+  for (int a = 0; a < m; ++a) gram_.coeffRef(a, a) += c / sigma;
+  if (gram_.nonZeros() != analyzed_nonzeros_) {
+    llt_.analyzePattern(gram_);
+    analyzed_nonzeros_ = gram_.nonZeros();
+  }
+  llt_.factorize(gram_);
+  w_.resize(m);
+  u_.resize(m);
+  return llt_.info() == Eigen::Success;
+}
+
+void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
+                                  Eigen::VectorXd* z) {
+  // w = G^{-1} J_t r with G = P^T L L^T P, without temporaries.
+  const int m = static_cast<int>(jt_.rows());
+  // J_t row a is a list of contiguous variable ranges (Unit).
+  const double* values = jt_.valuePtr();
+  for (int a = 0; a < m; ++a) {
+    double s = 0.0;
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
+      const Unit& unit = units_[u];
+      s += Eigen::Map<const Eigen::VectorXd>(values + unit.value_begin,
+                                             unit.length)
+               .dot(r.segment(unit.var_begin, unit.length));
+    }
+    w_(a) = s;
+  }
+  const auto& perm = llt_.permutationP().indices();
+  for (int a = 0; a < m; ++a) u_(perm(a)) = w_(a);
+  llt_.matrixL().solveInPlace(u_);
+  llt_.matrixU().solveInPlace(u_);
+  for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
+  *z = r;
+  for (int a = 0; a < m; ++a) {
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
+      const Unit& unit = units_[u];
+      z->segment(unit.var_begin, unit.length) -=
+          w_(a) * Eigen::Map<const Eigen::VectorXd>(values + unit.value_begin,
+                                                    unit.length);
+    }
+  }
+}
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik

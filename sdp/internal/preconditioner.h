@@ -1,0 +1,76 @@
+// Preconditioner of the truncated CG for the augmented-Lagrangian Hessian
+// (docs/sdp_solver.md Sec. 3.3):
+//   M = I + (sigma / c) J_t^T J_t  on the tangent space,
+// J_t the Jacobian of A(YY^T) with tangent-projected rows, applied through
+// the Woodbury identity
+//   M^{-1} = I - J_t^T (c / sigma I + J_t J_t^T)^{-1} J_t
+// with a sparse Cholesky factorisation of the m x m matrix. The penalty term
+// sigma J_t^T J_t of the Hessian (eq. 4) is what makes the subproblems
+// ill-conditioned as sigma grows; c is the curvature scale of the rest.
+// A projected row of J is supported on the row groups its constraint
+// touches (free rows: the row itself; a block with a trace group or
+// Block::lin: the whole block), so J_t and J_t J_t^T stay sparse. Not used
+// when J_t has more than twice the nonzeros of one Hessian-vector product.
+#ifndef CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_
+#define CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <vector>
+
+#include "sdp/internal/model.h"
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+
+class PenaltyPreconditioner {
+ public:
+  explicit PenaltyPreconditioner(const Model& model) : model_(model) {}
+
+  // Forms M at x for penalty sigma and curvature scale c > 0. False when
+  // there are no ALM constraints, it does not apply (above) or the
+  // factorisation fails (then Apply must not be used).
+  bool Setup(const Eigen::VectorXd& x, double sigma, double c);
+  // z = M^{-1} r. For r tangent at the x of Setup, z is tangent there.
+  void Apply(const Eigen::VectorXd& r, Eigen::VectorXd* z);
+
+ private:
+  // The sparsity pattern of J_t for the current ranks.
+  void BuildStructure();
+
+  // Contribution v <Y_i, Y_j> of a position to a constraint (v includes the
+  // factor 2 of an off-diagonal entry).
+  struct Term {
+    int block = 0, i = 0, j = 0;
+    double v = 0.0;
+  };
+  // Rows [start, start + size) of a block, projected as one unit: a group
+  // (group >= 0), a free row (group = -1) or the whole block (group = -2).
+  struct Unit {
+    int block = 0, start = 0, size = 0, group = -1;
+    // Its variables [var_begin, var_begin + length) and their values in
+    // jt_.valuePtr() from value_begin on.
+    int var_begin = 0, length = 0, value_begin = 0;
+  };
+
+  const Model& model_;
+  bool applicable_ = false;
+  std::vector<int> ranks_;  // of the structure below
+  std::vector<int> term_start_, unit_start_;
+  std::vector<Term> terms_;
+  std::vector<Unit> units_;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> jt_;
+  Eigen::SparseMatrix<double> gram_;
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
+  Eigen::Index analyzed_nonzeros_ = -1;
+  std::vector<RowMatrix> scratch_;  // per block, n_k x r_k, kept zero
+  Eigen::VectorXd w_, u_;
+};
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik
+
+#endif  // CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_

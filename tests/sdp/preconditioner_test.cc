@@ -1,0 +1,124 @@
+#include "sdp/internal/preconditioner.h"
+
+#include <Eigen/Dense>
+#include <random>
+#include <string>
+
+#include "gtest/gtest.h"
+#include "sdp/internal/model.h"
+#include "sdp/problem.h"
+#include "sdp/sdpa_io.h"
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+namespace {
+
+// A(YY^T) is quadratic in Y, so central differences are exact up to
+// round-off of the O(1) entries.
+constexpr double kDifferenceStep = 1e-4;
+constexpr double kTolerance = 1e-8;
+
+// The exported IK hand instance: Stiefel groups, an LP block and a free
+// 4 x 4 block; the model at random factors of the automatic ranks.
+struct Fixture {
+  Problem problem;
+  Model model;
+  Eigen::VectorXd x;
+};
+void MakeFixture(Fixture* f) {
+  std::string error;
+  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
+                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
+                       &f->problem, &error))
+      << error;
+  ASSERT_TRUE(f->model.Build(f->problem, true, &error)) << error;
+  for (int k = 0; k < f->model.num_blocks(); ++k) {
+    const Block& b = f->model.block(k);
+    f->model.set_rank(k, b.diagonal ? 1 : std::min(b.n, 5));
+  }
+  f->model.Layout();
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0.0, 1.0);
+  f->x.resize(f->model.num_vars());
+  for (int i = 0; i < f->x.size(); ++i) f->x(i) = g(rng);
+  f->model.Retract(&f->x);
+}
+
+// J_t by central differences of A(YY^T), rows projected onto the tangent
+// space.
+Eigen::MatrixXd ProjectedJacobian(const Model& model,
+                                  const Eigen::VectorXd& x) {
+  const int nv = model.num_vars(), m = model.num_alm();
+  Eigen::MatrixXd J(m, nv);
+  Eigen::VectorXd ap, am, xp, xm;
+  double obj;
+  for (int v = 0; v < nv; ++v) {
+    xp = x;
+    xm = x;
+    xp(v) += kDifferenceStep;
+    xm(v) -= kDifferenceStep;
+    model.Forward(xp, &obj, &ap);
+    model.Forward(xm, &obj, &am);
+    J.col(v) = (ap - am) / (2.0 * kDifferenceStep);
+  }
+  for (int a = 0; a < m; ++a) {
+    Eigen::VectorXd row = J.row(a).transpose();
+    model.Project(x, &row);
+    J.row(a) = row.transpose();
+  }
+  return J;
+}
+
+TEST(PenaltyPreconditioner, InvertsTheDensePenaltyMatrixOnTheTangentSpace) {
+  Fixture f;
+  MakeFixture(&f);
+  const Eigen::MatrixXd Jt = ProjectedJacobian(f.model, f.x);
+  for (double sigma : {1.0, 100.0}) {
+    SCOPED_TRACE("sigma " + std::to_string(sigma));
+    const double c = 0.7;
+    PenaltyPreconditioner prec(f.model);
+    ASSERT_TRUE(prec.Setup(f.x, sigma, c));
+    // M = I + (sigma / c) J_t^T J_t, dense.
+    const int nv = f.model.num_vars();
+    const Eigen::MatrixXd M =
+        Eigen::MatrixXd::Identity(nv, nv) + (sigma / c) * Jt.transpose() * Jt;
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g(0.0, 1.0);
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd v(nv);
+      for (int i = 0; i < nv; ++i) v(i) = g(rng);
+      f.model.Project(f.x, &v);
+      const Eigen::VectorXd r = M * v;  // tangent: J_t rows are
+      Eigen::VectorXd z;
+      prec.Apply(r, &z);
+      EXPECT_LE((z - v).norm(), kTolerance * (1.0 + sigma) * v.norm());
+      // z stays tangent.
+      Eigen::VectorXd pz = z;
+      f.model.Project(f.x, &pz);
+      EXPECT_LE((pz - z).norm(), kTolerance * z.norm());
+    }
+  }
+}
+
+TEST(PenaltyPreconditioner, NotUsedWithoutConstraints) {
+  Problem p;
+  p.AddPsdBlock(3);
+  p.AddObjectiveEntry(0, 0, 1, 1.0);
+  for (int i = 0; i < 3; ++i) p.SetFixedDiagonal(0, i, 1.0);
+  Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(p, true, &error)) << error;
+  model.set_rank(0, 2);
+  model.Layout();
+  Eigen::VectorXd x = Eigen::VectorXd::Ones(model.num_vars());
+  model.Retract(&x);
+  ASSERT_EQ(model.num_alm(), 0);
+  PenaltyPreconditioner prec(model);
+  EXPECT_FALSE(prec.Setup(x, 1.0, 1.0));
+}
+
+}  // namespace
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik
