@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <ostream>
 #include <string>
 
@@ -46,18 +45,6 @@ void PrintTo(const Case& c, std::ostream* os) {
       << c.noise_mm << " mm seed " << c.seed;
 }
 
-// Instances sdp/ does not yet solve to its certificate within the limit
-// (docs/sdp_solver.md Sec. 7.3: noisy hand, every joint observed, is nearly
-// degenerate; the ALM needs hundreds of trust-region steps before the
-// Newton-KKT polish can take over). Skipped with the reason;
-// CERES_IK_RUN_KNOWN_FAILING=1 runs them.
-const char* KnownFailing(const Case& c) {
-  if (c.skeleton == "hand" && c.set == ObservedSet::kAll && c.seed == 2) {
-    return "no certificate within 60 s (objective within 1e-5 of csdp)";
-  }
-  return nullptr;
-}
-
 class AgreesWithCsdp : public testing::TestWithParam<Case> {};
 
 TEST_P(AgreesWithCsdp, OnTheExportedInstance) {
@@ -65,12 +52,6 @@ TEST_P(AgreesWithCsdp, OnTheExportedInstance) {
     GTEST_SKIP() << "csdp (Debian package coinor-csdp) not in PATH";
   }
   const Case c = GetParam();
-  if (const char* reason = KnownFailing(c)) {
-    const char* run = std::getenv("CERES_IK_RUN_KNOWN_FAILING");
-    if (run == nullptr || std::string(run) != "1") {
-      GTEST_SKIP() << "known failing: " << reason;
-    }
-  }
   const Skeleton skeleton = LoadProjectSkeleton(c.skeleton + ".json");
   Random random(c.seed);
   const Pose truth = RandomPose(skeleton, RandomPoseOptions(), &random);
