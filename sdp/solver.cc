@@ -563,14 +563,16 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
 bool SolveRun::TryKktPolish(bool trivially_certified, Eigen::VectorXd* y_alt) {
   // Work balance (deterministic, unlike a clock): the polish's dense
   // factorisations (dim^3 / 3 flops each) may cost at most as much as the
-  // CG steps so far (kHessianFlopsPerVariable flops per variable each).
+  // trust region's work so far (TrustRegionSolver::work(): Hessian-vector
+  // products, preconditioner applications and set-ups, at
+  // kHessianFlopsPerVariable flops per variable each).
   // theta1 (dimension 803) spent 9 s in 13 polishes of 10-20 dense steps
   // instead of ~1 s in the ALM.
   if (!options_.kkt_newton || kkt_off_ || trivially_certified ||
       !kkt_.Applicable() || !(infeas_ <= kkt_next_try_) ||
-      !(kkt_flops_ <=
-        kHessianFlopsPerVariable * static_cast<double>(model_.num_vars()) *
-            static_cast<double>(trust_region_.cg_iterations() + 1000))) {
+      !(kkt_flops_ <= kHessianFlopsPerVariable *
+                          static_cast<double>(model_.num_vars()) *
+                          (trust_region_.work() + 1000.0))) {
     return false;
   }
   Eigen::VectorXd xk = x_, yk = y_;

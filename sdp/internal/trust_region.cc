@@ -28,6 +28,7 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
   // current tangent space (P M^{-1} P stays positive definite there).
   const bool stale = prec_age_ > 0;
   preconditioner_.Apply(r_, &z_);
+  ++preconditioner_applies_;
   if (stale) model_.Project(x, &z_);
   double z_r = z_.dot(r_);
   double d_pd = z_r, e_pd = 0.0, e_pe = 0.0;
@@ -53,6 +54,7 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
     r_ += alpha * hd_;
     if (r_.norm() <= r0 * std::min(r0, 0.1)) break;
     preconditioner_.Apply(r_, &z_);
+    ++preconditioner_applies_;
     if (stale) model_.Project(x, &z_);
     const double z_r_old = z_r;
     z_r = z_.dot(r_);
@@ -155,6 +157,7 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
           prec_age_ >= options_.preconditioner_refresh) {
         prec_age_ = 0;
         prec_sigma_ = sigma;
+        ++preconditioner_setups_;
         prec_valid_ = preconditioner_.Setup(
             *x, sigma,
             options_.preconditioner_curvature * hessian_.CurvatureScale());

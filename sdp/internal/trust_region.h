@@ -44,6 +44,14 @@ class TrustRegionSolver : public InnerSolver {
 
   // Hessian-vector products so far, over all calls.
   long cg_iterations() const { return cg_iterations_; }
+  // Work so far in Hessian-vector products: products, preconditioner
+  // applications (about one product each on the IK relaxations) and
+  // preconditioner set-ups (about 25 products each, measured 160 us against
+  // 7 us on the IK hand).
+  double work() const {
+    return static_cast<double>(cg_iterations_ + preconditioner_applies_) +
+           25.0 * static_cast<double>(preconditioner_setups_);
+  }
   void ResetRadius() { radius_ = 0.0; }
 
  private:
@@ -64,6 +72,7 @@ class TrustRegionSolver : public InnerSolver {
   PenaltyPreconditioner preconditioner_;
   double radius_ = 0.0;
   long cg_iterations_ = 0;
+  long preconditioner_applies_ = 0, preconditioner_setups_ = 0;
   bool prec_valid_ = false;
   int prec_age_ = 0;  // accepted steps since the preconditioner was formed
   double prec_sigma_ = 0.0;
