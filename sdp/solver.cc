@@ -109,6 +109,7 @@ internal::TrustRegionOptions TrustRegionSettings(
   tr.preconditioner_refresh = options.preconditioner_refresh;
   tr.stall_window = options.stall_window;
   tr.stall_fraction = options.stall_fraction;
+  tr.cg_relative_tolerance = options.cg_relative_tolerance;
   return tr;
 }
 

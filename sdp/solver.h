@@ -105,6 +105,10 @@ class Solver {
     bool preconditioner = true;
     double preconditioner_curvature = 0.3;
     int preconditioner_refresh = 3;
+    // Truncated CG of the trust region stops at a relative residual of
+    // max(cg_relative_tolerance, min(|grad|, 0.1)) (the superlinear target
+    // min(|grad|, 0.1) alone ran CG to its cap once |grad| was small).
+    double cg_relative_tolerance = 0.05;
     // A preconditioned trust-region inner solve also stops when, checked
     // every stall_window steps (0: never), its best gradient norm did not
     // halve over the last window and L fell by less than stall_fraction of

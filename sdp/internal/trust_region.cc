@@ -24,6 +24,8 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
   heta->setZero(nv);
   r_ = g;
   const double r0 = r_.norm();
+  const double target =
+      std::max(options_.cg_relative_tolerance, std::min(r0, 0.1));
   // A preconditioner formed at an earlier iterate is projected onto the
   // current tangent space (P M^{-1} P stays positive definite there).
   const bool stale = prec_age_ > 0;
@@ -52,7 +54,7 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
     *eta += alpha * dlt_;
     *heta += alpha * hd_;
     r_ += alpha * hd_;
-    if (r_.norm() <= r0 * std::min(r0, 0.1)) break;
+    if (r_.norm() <= r0 * target) break;
     preconditioner_.Apply(r_, &z_);
     ++preconditioner_applies_;
     if (stale) model_.Project(x, &z_);
@@ -75,6 +77,8 @@ void TrustRegionSolver::TruncatedCg(const Eigen::VectorXd& g,
   r_ = g;
   double rr = r_.squaredNorm();
   const double r0 = std::sqrt(rr);
+  const double target =
+      std::max(options_.cg_relative_tolerance, std::min(r0, 0.1));
   dlt_ = -r_;
   const int max_cg = std::min(nv, 500);
   for (int cg = 0; cg < max_cg; ++cg) {
@@ -98,7 +102,7 @@ void TrustRegionSolver::TruncatedCg(const Eigen::VectorXd& g,
     // the two projections per step the previous version made.
     r_ += alpha * hd_;
     const double rr_new = r_.squaredNorm();
-    if (std::sqrt(rr_new) <= r0 * std::min(r0, 0.1)) break;
+    if (std::sqrt(rr_new) <= r0 * target) break;
     dlt_ = -r_ + (rr_new / rr) * dlt_;
     rr = rr_new;
   }

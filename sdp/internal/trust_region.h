@@ -22,6 +22,9 @@ struct TrustRegionOptions {
   bool preconditioner = true;
   double preconditioner_curvature = 0.3;
   int preconditioner_refresh = 3;
+  // Truncated CG stops at a relative residual of
+  // max(cg_relative_tolerance, min(|g|, 0.1)).
+  double cg_relative_tolerance = 0.05;
   // Stall test every stall_window steps (0: none), see Minimize.
   int stall_window = 20;
   double stall_fraction = 0.05;
@@ -56,8 +59,8 @@ class TrustRegionSolver : public InnerSolver {
 
  private:
   // Steihaug-Toint CG on Hess eta = -g within the radius (at most
-  // min(num_vars, 500) steps, relative residual min(|g|, 0.1)); heta =
-  // Hess eta.
+  // min(num_vars, 500) steps, relative residual max(cg_relative_tolerance,
+  // min(|g|, 0.1))); heta = Hess eta.
   void TruncatedCg(const Eigen::VectorXd& g, Eigen::VectorXd* eta,
                    Eigen::VectorXd* heta);
   // The same with the preconditioner M (PenaltyPreconditioner, formed by

@@ -745,6 +745,10 @@ TEST(Solver, InvalidTrustRegionOptions) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("stall_fraction"), std::string::npos);
   options = Solver::Options();
+  options.cg_relative_tolerance = -0.1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("cg_relative_tolerance"), std::string::npos);
+  options = Solver::Options();
   options.stall_window = -1;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("stall_window"), std::string::npos);
