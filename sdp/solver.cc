@@ -588,9 +588,9 @@ bool SolveRun::TryKktPolish(bool trivially_certified, Eigen::VectorXd* y_alt) {
     kkt_flops_ += (kr.iterations + 1) * dim * dim * dim / 3.0;
   }
   if (options_.verbosity >= 2) {
-    LOG(INFO) << "  kkt newton: " << kr.iterations << " steps, |g| "
-              << kr.gradient_norm << " |h| " << kr.residual_norm
-              << (kr.converged ? " converged" : " refused");
+    LOG(INFO) << "  kkt newton from infeasibility " << infeas_ << ": "
+              << kr.iterations << " steps, |g| " << kr.gradient_norm << " |h| "
+              << kr.residual_norm << (kr.converged ? " converged" : " refused");
   }
   if (!kr.converged) {
     kkt_next_try_ = 0.1 * infeas_;
