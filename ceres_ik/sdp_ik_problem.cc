@@ -158,12 +158,10 @@ class Refiner {
     soft_.limit_weight = options.refinement_penalty_relative * scale2_;
   }
 
-  // f - d within `fraction` of the certificate's tolerance, d the current
-  // summary->lower_bound_mm2.
-  bool WithinGap(const Pose& pose, double fraction) const {
-    const double f = ObjectiveF(skeleton_, observations_, pose);
-    return f - summary_->lower_bound_mm2 <=
-           fraction * options_.gap_tolerance_relative * (scale2_ + f);
+  // The best pose so far has f - d within `fraction` of the certificate's
+  // tolerance, d the current summary->lower_bound_mm2.
+  bool BestWithinGap(double fraction) const {
+    return has_best() && WithinGap(best_f_, fraction);
   }
 
   // Refines `start` and records its refined cost in
@@ -179,29 +177,38 @@ class Refiner {
   // mm away, which the clamp would undo (docs/sdp_ik.md Sec. 5).
   void Refine(const Pose& start, size_t index) {
     Pose candidate = PenaltyPath(start);
-    if (!WithinGap(candidate, 1e-3)) {
+    double f = ObjectiveF(skeleton_, observations_, candidate);
+    if (!WithinGap(f, 1e-3)) {
       Pose second = start;
       LocalIkSolver::Summary local_summary;
       LocalIkSolver::Solve(hard_, skeleton_, observations_, &second,
                            &local_summary);
-      if (ObjectiveF(skeleton_, observations_, second) <
-          ObjectiveF(skeleton_, observations_, candidate)) {
+      const double f_second = ObjectiveF(skeleton_, observations_, second);
+      if (f_second < f) {
         candidate = second;
+        f = f_second;
       }
     }
-    const double cost = Cost15(skeleton_, observations_, candidate);
-    summary_->candidates[index].refined_cost_mm = cost;
-    if (cost < best_cost_) {
-      best_cost_ = cost;
+    summary_->candidates[index].refined_cost_mm =
+        Cost15(skeleton_, observations_, candidate);
+    if (f < best_f_) {
+      best_f_ = f;
       best_ = candidate;
       summary_->best_candidate = static_cast<int>(index);
     }
   }
 
-  bool has_best() const { return std::isfinite(best_cost_); }
+  bool has_best() const { return std::isfinite(best_f_); }
   const Pose& best() const { return best_; }
+  // f (eq. 4, mm^2) of best().
+  double best_objective() const { return best_f_; }
 
  private:
+  bool WithinGap(double f, double fraction) const {
+    return f - summary_->lower_bound_mm2 <=
+           fraction * options_.gap_tolerance_relative * (scale2_ + f);
+  }
+
   Pose PenaltyPath(Pose pose) const {
     LocalIkSolver::Summary local_summary;
     LocalIkSolver::Options soft = soft_;
@@ -223,7 +230,7 @@ class Refiner {
   SdpIkProblem::Summary* summary_;
   LocalIkSolver::Options hard_;
   LocalIkSolver::Options soft_;
-  double best_cost_ = std::numeric_limits<double>::infinity();
+  double best_f_ = std::numeric_limits<double>::infinity();
   Pose best_;
 };
 
@@ -363,10 +370,9 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     // early_stop_redraws starts with one joint near the worst fit redrawn,
     // as the fallback does, so that the SDP can stop here.
     constexpr double kNearMissRelative = 1e-5;
-    for (int k = 0; k < options_.early_stop_redraws &&
-                    !refiner.WithinGap(refiner.best(), 1e-3) &&
-                    ObjectiveF(*skeleton_, observations, refiner.best()) <=
-                        kNearMissRelative * scale2;
+    for (int k = 0;
+         k < options_.early_stop_redraws && !refiner.BestWithinGap(1e-3) &&
+         refiner.best_objective() <= kNearMissRelative * scale2;
          ++k) {
       Pose redrawn;
       if (!RedrawJointNearWorstFit(*skeleton_, observations, refiner.best(), k,
@@ -382,7 +388,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
       refiner.Refine(redrawn, summary->candidates.size() - 1);
     }
     summary->refinement_ms += MillisecondsSince(t);
-    return refiner.WithinGap(refiner.best(), 1e-3);
+    return refiner.BestWithinGap(1e-3);
   };
   sdp::Solution solution;
   if (options_.warm_start) solution = warm_start_;
@@ -431,8 +437,8 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   stage = Clock::now();
   if (refine) {
     for (size_t c : order) {
-      if (refiner.has_best() && (!options_.refine_all_candidates ||
-                                 refiner.WithinGap(refiner.best(), 1e-3))) {
+      if (refiner.has_best() &&
+          (!options_.refine_all_candidates || refiner.BestWithinGap(1e-3))) {
         break;
       }
       refiner.Refine(rounded[c].pose, first_final + c);
