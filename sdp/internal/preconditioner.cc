@@ -17,19 +17,28 @@ void PenaltyPreconditioner::BuildStructure() {
   const int m = model_.num_alm(), K = model_.num_blocks();
   ranks_.assign(K, 0);
   for (int k = 0; k < K; ++k) ranks_[k] = model_.block(k).rank;
-  // A trace group or a^T Y = 0 couples all rows of a block in the
-  // projection, so J_t is dense on such a block. Used only while applying
-  // M^{-1} costs about as much as a Hessian-vector product: nnz(J_t) <=
-  // kMaxJacobianRatio sum_k (positions + constraint entries) r_k (IK hand:
-  // 0.97; theta1, trace sphere: 3.8, and the Woodbury solve then cost more
-  // than it saved, 1.3 -> 4.2 s).
+  // a^T Y = 0 couples all rows of a block in the projection, so J_t is
+  // dense on such a block. Used only while applying M^{-1} costs about as
+  // much as a Hessian-vector product: nnz(J_t) <= kMaxJacobianRatio sum_k
+  // (positions + constraint entries) r_k (IK hand: 0.97; theta1 with the
+  // trace sphere projected: 3.8, and the Woodbury solve then cost more than
+  // it saved, 1.3 -> 4.2 s).
+  // A trace group (the Frobenius sphere, theta*) is left out of the
+  // projection of J's rows: the component of row i along the unit normal
+  // Y / |Y| is 2 <A_i, X> / |Y|, i.e. O(residual_i) for the b_i = 0
+  // constraints that share a block with a trace constraint, so the rows of
+  // J itself (sparse) stand in for those of J_t (dense on the block), and
+  // Apply projects its result: P M^{-1} P is positive definite on the
+  // tangent space whatever M is.
   long budget = 0;
-  std::vector<char> whole(K, 0);
+  std::vector<char> whole(K, 0), trace(K, 0);
+  project_output_ = false;
   for (int k = 0; k < K; ++k) {
     const Block& b = model_.block(k);
     budget += static_cast<long>(b.prow.size() + b.cidx.size()) * b.rank;
     whole[k] = b.lin.size() > 0;
-    for (const Group& g : b.groups) whole[k] = whole[k] || g.trace;
+    for (const Group& g : b.groups) trace[k] = trace[k] || g.trace;
+    project_output_ = project_output_ || (trace[k] && !whole[k]);
   }
   // Terms per constraint (the transpose of the blocks' position lists).
   std::vector<std::vector<Term>> terms(m);
@@ -60,7 +69,7 @@ void PenaltyPreconditioner::BuildStructure() {
       for (int row : {t.i, t.j}) {
         if (whole[t.block]) {
           units.emplace_back(t.block, 0, b.n, -2);
-        } else if (b.row_group[row] >= 0) {
+        } else if (b.row_group[row] >= 0 && !trace[t.block]) {
           const Group& g = b.groups[b.row_group[row]];
           units.emplace_back(t.block, g.start, g.size, b.row_group[row]);
         } else {

@@ -8,9 +8,11 @@
 // sigma J_t^T J_t of the Hessian (eq. 4) is what makes the subproblems
 // ill-conditioned as sigma grows; c is the curvature scale of the rest.
 // A projected row of J is supported on the row groups its constraint
-// touches (free rows: the row itself; a block with a trace group or
-// Block::lin: the whole block), so J_t and J_t J_t^T stay sparse. Not used
-// when J_t has more than twice the nonzeros of one Hessian-vector product.
+// touches (free rows: the row itself; a block with Block::lin: the whole
+// block), so J_t and J_t J_t^T stay sparse. On a block with a trace group
+// (the Frobenius sphere) the rows of J are used unprojected and Apply's
+// result must be projected (project_output()). Not used when J_t has more
+// than twice the nonzeros of one Hessian-vector product.
 #ifndef CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_
 #define CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_
 
@@ -35,6 +37,9 @@ class PenaltyPreconditioner {
   bool Setup(const Eigen::VectorXd& x, double sigma, double c);
   // z = M^{-1} r. For r tangent at the x of Setup, z is tangent there.
   void Apply(const Eigen::VectorXd& r, Eigen::VectorXd* z);
+  // True when M is formed from an approximation of J_t (rows not projected
+  // on a block with a trace group): the caller must project Apply's result.
+  bool project_output() const { return project_output_; }
 
  private:
   // The sparsity pattern of J_t for the current ranks.
@@ -57,6 +62,7 @@ class PenaltyPreconditioner {
 
   const Model& model_;
   bool applicable_ = false;
+  bool project_output_ = false;
   std::vector<int> ranks_;  // of the structure below
   std::vector<int> term_start_, unit_start_;
   std::vector<Term> terms_;

@@ -28,7 +28,7 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
       std::max(options_.cg_relative_tolerance, std::min(r0, 0.1));
   // A preconditioner formed at an earlier iterate is projected onto the
   // current tangent space (P M^{-1} P stays positive definite there).
-  const bool stale = prec_age_ > 0;
+  const bool stale = prec_age_ > 0 || preconditioner_.project_output();
   preconditioner_.Apply(r_, &z_);
   ++preconditioner_applies_;
   if (stale) model_.Project(x, &z_);

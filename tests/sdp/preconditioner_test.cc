@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gtest/gtest.h"
 #include "sdp/internal/model.h"
@@ -45,10 +47,10 @@ void MakeFixture(Fixture* f) {
   f->model.Retract(&f->x);
 }
 
-// J_t by central differences of A(YY^T), rows projected onto the tangent
-// space.
-Eigen::MatrixXd ProjectedJacobian(const Model& model,
-                                  const Eigen::VectorXd& x) {
+// J by central differences of A(YY^T), rows projected onto the tangent
+// space when `project`.
+Eigen::MatrixXd Jacobian(const Model& model, const Eigen::VectorXd& x,
+                         bool project) {
   const int nv = model.num_vars(), m = model.num_alm();
   Eigen::MatrixXd J(m, nv);
   Eigen::VectorXd ap, am, xp, xm;
@@ -62,7 +64,7 @@ Eigen::MatrixXd ProjectedJacobian(const Model& model,
     model.Forward(xm, &obj, &am);
     J.col(v) = (ap - am) / (2.0 * kDifferenceStep);
   }
-  for (int a = 0; a < m; ++a) {
+  for (int a = 0; project && a < m; ++a) {
     Eigen::VectorXd row = J.row(a).transpose();
     model.Project(x, &row);
     J.row(a) = row.transpose();
@@ -73,7 +75,7 @@ Eigen::MatrixXd ProjectedJacobian(const Model& model,
 TEST(PenaltyPreconditioner, InvertsTheDensePenaltyMatrixOnTheTangentSpace) {
   Fixture f;
   MakeFixture(&f);
-  const Eigen::MatrixXd Jt = ProjectedJacobian(f.model, f.x);
+  const Eigen::MatrixXd Jt = Jacobian(f.model, f.x, true);
   for (double sigma : {1.0, 100.0}) {
     SCOPED_TRACE("sigma " + std::to_string(sigma));
     const double c = 0.7;
@@ -98,6 +100,61 @@ TEST(PenaltyPreconditioner, InvertsTheDensePenaltyMatrixOnTheTangentSpace) {
       f.model.Project(f.x, &pz);
       EXPECT_LE((pz - z).norm(), kTolerance * z.norm());
     }
+  }
+}
+
+// Lovasz theta of the 7-cycle with chords (0, 3), (2, 5): trace X = 1 is
+// the Frobenius sphere, the edge constraints X_ij = 0 go to the ALM. The
+// preconditioner uses the unprojected rows of J there (dense J_t on the
+// block otherwise), i.e. M = I + (sigma / c) J^T J, and asks for its result
+// to be projected.
+TEST(PenaltyPreconditioner, TraceSphereUsesTheUnprojectedJacobian) {
+  const int n = 7;
+  Problem p;
+  p.set_sense(Sense::kMaximize);
+  p.AddPsdBlock(n);
+  for (int i = 0; i < n; ++i)
+    for (int j = i; j < n; ++j) p.AddObjectiveEntry(0, i, j, 1.0);
+  const int tr = p.AddConstraint(1.0);
+  for (int i = 0; i < n; ++i) p.AddConstraintEntry(tr, 0, i, i, 1.0);
+  std::vector<std::pair<int, int>> edges = {{0, 3}, {2, 5}};
+  for (int i = 0; i < n; ++i) edges.emplace_back(i, (i + 1) % n);
+  for (const auto& e : edges) {
+    const int c = p.AddConstraint(0.0);
+    p.AddConstraintEntry(c, 0, std::min(e.first, e.second),
+                         std::max(e.first, e.second), 1.0);
+  }
+  Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(p, true, &error)) << error;
+  ASSERT_EQ(model.num_alm(), static_cast<int>(edges.size()));
+  model.set_rank(0, 3);
+  model.Layout();
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::VectorXd x(model.num_vars());
+  for (int i = 0; i < x.size(); ++i) x(i) = g(rng);
+  model.Retract(&x);
+  const Eigen::MatrixXd J = Jacobian(model, x, false);
+  const double sigma = 50.0, c = 0.3;
+  PenaltyPreconditioner prec(model);
+  ASSERT_TRUE(prec.Setup(x, sigma, c));
+  EXPECT_TRUE(prec.project_output());
+  const int nv = model.num_vars();
+  const Eigen::MatrixXd M =
+      Eigen::MatrixXd::Identity(nv, nv) + (sigma / c) * J.transpose() * J;
+  for (int trial = 0; trial < 3; ++trial) {
+    Eigen::VectorXd v(nv);
+    for (int i = 0; i < nv; ++i) v(i) = g(rng);
+    Eigen::VectorXd z;
+    prec.Apply(M * v, &z);
+    EXPECT_LE((z - v).norm(), kTolerance * (1.0 + sigma) * v.norm());
+    // P M^{-1} P is positive definite on the tangent space.
+    Eigen::VectorXd t = v;
+    model.Project(x, &t);
+    prec.Apply(t, &z);
+    model.Project(x, &z);
+    EXPECT_GT(t.dot(z), 0.0);
   }
 }
 
