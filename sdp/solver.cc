@@ -81,8 +81,15 @@ constexpr int kEarlyEscapeMinOuter = 2;
 // At most this many columns per staircase level from the count of negative
 // eigenvalues (EscapeSaddle).
 constexpr int kMaxRankStep = 4;
-// Saddle escapes inside a block already at its maximal rank, per solve.
+// Saddle escapes inside a block already at its maximal rank or with a
+// rank-deficient factor, per solve.
 constexpr int kMaxInPlaceEscapes = 10;
+// Relative singular value of Y_k below which the factor counts as rank
+// deficient (SolveRun::RankDeficient). theta1 at rank 14 (optimum rank 7):
+// sigma_8.. / sigma_1 = 1e-6 .. 1e-16 at every early saddle test, which
+// climbed to rank 17-18 for nothing; the IK Gram factors at their true
+// saddles: >= 0.2 (the full-rank 4 x 4 cut blocks are rank deficient).
+constexpr double kRankDeficientRatio = 1e-4;
 
 // Initial rank of a block whose rows are all in identity groups of size
 // >= 2 (a Stiefel product, e.g. rotation synchronisation, SE-Sync): p + 2
@@ -173,6 +180,13 @@ class SolveRun {
   // grow (rank limit).
   bool EscapeSaddle();
   int MaxRank(int k) const;
+  // sigma_min(Y_k) < kRankDeficientRatio sigma_max(Y_k) for a PSD block. A
+  // second-order critical point with a rank-deficient factor is optimal
+  // (Journee et al. 2010, Boumal et al. 2016), so a negative lambda_min(S_k)
+  // there means the level has not converged or, at a first-order point,
+  // that a descent direction v z^T (z a null direction of Y_k) exists at
+  // the current rank: raising the rank is not needed.
+  bool RankDeficient(int k) const;
 
   // Objective, residual A(X) - b and relative infeasibility at x_.
   void UpdatePrimal();
@@ -313,6 +327,17 @@ int SolveRun::MaxRank(int k) const {
   const Block& b = model_.block(k);
   if (b.diagonal) return 1;
   return options_.max_rank > 0 ? std::min(options_.max_rank, b.n) : b.n;
+}
+
+bool SolveRun::RankDeficient(int k) const {
+  const Block& b = model_.block(k);
+  if (b.diagonal || b.rank < 2) return false;
+  const auto Yk = model_.Y(x_, k);
+  const Eigen::MatrixXd gram = Yk.transpose() * Yk;
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                 gram, Eigen::EigenvaluesOnly)
+                                 .eigenvalues();
+  return ev(0) < kRankDeficientRatio * kRankDeficientRatio * ev(ev.size() - 1);
 }
 
 bool SolveRun::WarmStartUsable() const {
@@ -617,7 +642,11 @@ bool SolveRun::EarlySaddle(int outer, bool kkt_converged,
   const Clock::time_point tc = Clock::now();
   Certificate ce = ComputeCertificate(model_, x_, y_, eig_options_);
   certificate_time_ += Seconds(tc, Clock::now());
-  const double le = ce.MinEigenvalue();
+  // Only blocks with a full-rank factor count: a negative lambda_min(S_k)
+  // at a rank-deficient Y_k is no reason to climb (RankDeficient).
+  double le = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < num_blocks_; ++k)
+    if (!RankDeficient(k)) le = std::min(le, ce.lambda_min[k]);
   early_hits_ = le < -kEarlyEscapeFactor * cert_tol_ / model_.c_scale()
                     ? early_hits_ + 1
                     : 0;
@@ -770,7 +799,9 @@ bool SolveRun::EscapeSaddle() {
     const Block& b = model_.block(k);
     if (cert_.lambda_min[k] >= lmin_tol) continue;
     escape[k] = 1;
-    if (!b.diagonal && b.rank < MaxRank(k)) {
+    const bool in_place =
+        RankDeficient(k) && in_place_escapes_ < kMaxInPlaceEscapes;
+    if (!b.diagonal && b.rank < MaxRank(k) && !in_place) {
       int inc = options_.rank_increment;
       if (b.n <= options_.dense_eigen_max_size) {
         // As many new columns as S_k has clearly negative eigenvalues
@@ -799,9 +830,10 @@ bool SolveRun::EscapeSaddle() {
     } else if (b.diagonal) {
       raised = true;
     } else if (in_place_escapes_ < kMaxInPlaceEscapes) {
-      // At full rank (e.g. a 4 x 4 conv(SO(3)) cut block) a negative
-      // eigenvalue means a rank-deficient Y_k at a saddle: escape inside
-      // the block, along v z^T with z Y_k's weakest column direction.
+      // At full rank (e.g. a 4 x 4 conv(SO(3)) cut block) or with a
+      // rank-deficient Y_k a negative eigenvalue means a rank-deficient
+      // Y_k at a saddle: escape inside the block, along v z^T with z Y_k's
+      // weakest column direction.
       raised = true;
       ++in_place_escapes_;
     }
