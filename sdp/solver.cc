@@ -114,6 +114,8 @@ internal::TrustRegionOptions TrustRegionSettings(
   tr.preconditioner = options.preconditioner;
   tr.preconditioner_curvature = options.preconditioner_curvature;
   tr.preconditioner_refresh = options.preconditioner_refresh;
+  tr.preconditioner_min_cg_iterations =
+      options.preconditioner_min_cg_iterations;
   tr.stall_window = options.stall_window;
   tr.stall_fraction = options.stall_fraction;
   tr.cg_relative_tolerance = options.cg_relative_tolerance;

@@ -105,6 +105,13 @@ class Solver {
     bool preconditioner = true;
     double preconditioner_curvature = 0.3;
     int preconditioner_refresh = 3;
+    // The preconditioner is first formed once an unpreconditioned truncated
+    // CG needed at least this many iterations (0: from the first step). One
+    // set-up costs about 25 Hessian-vector products. SDP-IK sets 25: its
+    // exact-fit relaxations are well conditioned in the 4-16 inner
+    // iterations after which it stops them (hand SDP stage 1.6 -> 0.5 ms);
+    // as a default 25 made gpp100 2x and truss3 1.5x slower.
+    int preconditioner_min_cg_iterations = 0;
     // Truncated CG of the trust region stops at a relative residual of
     // max(cg_relative_tolerance, min(|grad|, 0.1)) (the superlinear target
     // min(|grad|, 0.1) alone ran CG to its cap once |grad| was small).

@@ -51,6 +51,8 @@ bool Solver::Options::IsValid(std::string* error) const {
     return fail("preconditioner_curvature must be finite and > 0");
   if (preconditioner_refresh < 1)
     return fail("preconditioner_refresh must be >= 1");
+  if (preconditioner_min_cg_iterations < 0)
+    return fail("preconditioner_min_cg_iterations must be >= 0");
   if (!(cg_relative_tolerance >= 0.0 && cg_relative_tolerance < 1.0))
     return fail("cg_relative_tolerance must be in [0, 1)");
   if (stall_window < 0) return fail("stall_window must be >= 0");

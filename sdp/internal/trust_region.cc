@@ -156,7 +156,8 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     }
     hessian_.Linearize(*x, y, sigma, residual, grad_e);
     double eta_norm2 = -1.0;  // ||eta||_M^2 when preconditioned
-    if (options_.preconditioner && model_.num_alm() > 0) {
+    if (options_.preconditioner && model_.num_alm() > 0 &&
+        (prec_wanted_ || options_.preconditioner_min_cg_iterations == 0)) {
       if (!prec_valid_ || sigma != prec_sigma_ ||
           prec_age_ >= options_.preconditioner_refresh) {
         prec_age_ = 0;
@@ -170,7 +171,12 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     if (prec_valid_) {
       eta_norm2 = TruncatedPcg(*x, g, &eta, &heta);
     } else {
+      const long cg_before = cg_iterations_;
       TruncatedCg(g, &eta, &heta);
+      if (cg_iterations_ - cg_before >=
+          options_.preconditioner_min_cg_iterations) {
+        prec_wanted_ = true;
+      }
     }
     const double model_decrease = -(g.dot(eta) + 0.5 * eta.dot(heta));
     x_new = *x + eta;

@@ -22,6 +22,8 @@ struct TrustRegionOptions {
   bool preconditioner = true;
   double preconditioner_curvature = 0.3;
   int preconditioner_refresh = 3;
+  // Not formed before an unpreconditioned CG took this many iterations.
+  int preconditioner_min_cg_iterations = 0;
   // Truncated CG stops at a relative residual of
   // max(cg_relative_tolerance, min(|g|, 0.1)).
   double cg_relative_tolerance = 0.05;
@@ -77,6 +79,9 @@ class TrustRegionSolver : public InnerSolver {
   long cg_iterations_ = 0;
   long preconditioner_applies_ = 0, preconditioner_setups_ = 0;
   bool prec_valid_ = false;
+  // Set once an unpreconditioned CG reached preconditioner_min_cg_iterations;
+  // stays set for the life of the solver (one sdp::Solver::Solve).
+  bool prec_wanted_ = false;
   int prec_age_ = 0;  // accepted steps since the preconditioner was formed
   double prec_sigma_ = 0.0;
   // Stall test state (Minimize).

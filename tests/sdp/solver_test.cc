@@ -525,11 +525,16 @@ TEST(Solver, PreconditionerOnAndOffReachTheSameCertifiedOptimum) {
                            "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
                        &p, &error))
       << error;
-  for (bool preconditioner : {false, true}) {
-    SCOPED_TRACE(preconditioner ? "preconditioned" : "plain CG");
+  // Plain CG, preconditioned from the first step, and preconditioned once a
+  // plain CG needed 25 iterations (SDP-IK's setting).
+  for (int variant : {0, 1, 2}) {
+    SCOPED_TRACE(variant == 0   ? "plain CG"
+                 : variant == 1 ? "preconditioned"
+                                : "preconditioned after 25 CG iterations");
     Solver::Options options;
     options.max_time_seconds = 20.0;
-    options.preconditioner = preconditioner;
+    options.preconditioner = variant > 0;
+    options.preconditioner_min_cg_iterations = variant == 2 ? 25 : 0;
     Solution s;
     const Solver::Summary sum = SolveOrDie(p, &s, options);
     EXPECT_NEAR(sum.primal_objective, 0.0, kObjectiveTolerance);
@@ -740,6 +745,10 @@ TEST(Solver, InvalidTrustRegionOptions) {
   options.preconditioner_refresh = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("preconditioner_refresh"), std::string::npos);
+  options = Solver::Options();
+  options.preconditioner_min_cg_iterations = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("preconditioner_min_cg_iterations"), std::string::npos);
   options = Solver::Options();
   options.stall_fraction = 1.0;
   EXPECT_FALSE(options.IsValid(&error));
