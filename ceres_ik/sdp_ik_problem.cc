@@ -64,6 +64,11 @@ SdpIkProblem::Options::Options() {
   // Measured on 24 exported hand/body instances (docs/sdp_solver.md
   // Sec. 7.2): 19 converge with 0.3, 17 with the automatic default.
   sdp.initial_penalty = 0.3;
+  // SDP-IK stops most SDPs after 4-16 inner iterations (early_stop_
+  // iterations), where CG needs a few steps: the preconditioner's set-ups
+  // then cost more than they save (noise-free poses: hand SDP stage 1.6 ->
+  // 0.5 ms, body 2.5 -> 1.1 ms; docs/sdp_ik.md Sec. 3.1).
+  sdp.preconditioner_min_cg_iterations = 25;
 }
 
 bool SdpIkProblem::Options::IsValid(std::string* error) const {
@@ -71,6 +76,14 @@ bool SdpIkProblem::Options::IsValid(std::string* error) const {
   if (!sdp.IsValid(error)) return false;
   if (!(limit_weight >= 0.0) || !std::isfinite(limit_weight)) {
     *error = "limit_weight must be finite and >= 0";
+    return false;
+  }
+  if (early_stop_candidates < 1) {
+    *error = "early_stop_candidates must be >= 1";
+    return false;
+  }
+  if (fallback_patience < 1) {
+    *error = "fallback_patience must be >= 1";
     return false;
   }
   if (early_stop_redraws < 0) {
@@ -175,7 +188,8 @@ class Refiner {
   // "parameter tolerance" where the penalty path reached 1e-10 mm, and the
   // continuation keeps the penalty path from ending outside the limits, 0.3
   // mm away, which the clamp would undo (docs/sdp_ik.md Sec. 5).
-  void Refine(const Pose& start, size_t index) {
+  // Returns the refined pose's f (mm^2).
+  double Refine(const Pose& start, size_t index) {
     Pose candidate = PenaltyPath(start);
     double f = ObjectiveF(skeleton_, observations_, candidate);
     if (!WithinGap(f, 1e-3)) {
@@ -196,6 +210,13 @@ class Refiner {
       best_ = candidate;
       summary_->best_candidate = static_cast<int>(index);
     }
+    return f;
+  }
+
+  // f values a and b (mm^2) agree to the certificate's tolerance.
+  bool SameObjective(double a, double b) const {
+    return std::fabs(a - b) <=
+           options_.gap_tolerance_relative * (scale2_ + std::min(a, b));
   }
 
   bool has_best() const { return std::isfinite(best_f_); }
@@ -364,7 +385,20 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     summary->rounding_ms += MillisecondsSince(t);
     if (order.empty()) return false;
     t = Clock::now();
-    refiner.Refine(rounded[order.front()].pose, first + order.front());
+    const double best_before = refiner.best_objective();
+    const double f_first =
+        refiner.Refine(rounded[order.front()].pose, first + order.front());
+    // More candidates of this iterate, unless the first repeated the best f
+    // of the earlier stops (a noisy fit or a stable local minimum).
+    if (!refiner.SameObjective(f_first, best_before)) {
+      for (size_t c = 1;
+           c < order.size() &&
+           c < static_cast<size_t>(options_.early_stop_candidates) &&
+           !refiner.BestWithinGap(1e-3);
+           ++c) {
+        refiner.Refine(rounded[order[c]].pose, first + order[c]);
+      }
+    }
     // A near miss (f <= kNearMissRelative L^2, e.g. the CMU wrist flipped
     // by 140 deg at 0.32 mm; far above any noisy all-joint fit's f) gets
     // early_stop_redraws starts with one joint near the worst fit redrawn,
@@ -479,7 +513,16 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     // observation redrawn (RedrawJointNearWorstFit), the best pose so far
     // with every angle perturbed (the rounding is often near a good basin),
     // and a uniform random pose.
-    for (int k = 0; k < fallback_starts && !summary->certified; ++k) {
+    // Where the bound explains most of f (d >= f / 2: noisy fits, whose
+    // relaxation is nearly tight), also stop after options.fallback_patience
+    // starts in a row that did not lower f by more than the tolerance. Not
+    // where d << f: there a local minimum is likely (noise-free body, all
+    // observed: f = 1035 mm^2 and d = 0 on a pose whose exact fit the 19th
+    // start found).
+    int since_improvement = 0;
+    for (int k = 0; k < fallback_starts && !summary->certified &&
+                    since_improvement < options_.fallback_patience;
+         ++k) {
       const int kind = have_rounding ? k % 3 : 2;
       Pose start;
       if (kind == 0 && RedrawJointNearWorstFit(*skeleton_, observations, best,
@@ -503,7 +546,14 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
       candidate.method = RoundingMethod::kRandomStart;
       candidate.rounded_cost_mm = Cost15(*skeleton_, observations, start);
       summary->candidates.push_back(candidate);
+      const double f_before = refiner.best_objective();
       refiner.Refine(start, summary->candidates.size() - 1);
+      const bool improved =
+          refiner.best_objective() < f_before &&
+          !refiner.SameObjective(refiner.best_objective(), f_before);
+      const bool explained =
+          summary->lower_bound_mm2 >= 0.5 * refiner.best_objective();
+      since_improvement = improved || !explained ? 0 : since_improvement + 1;
       best = refiner.best();
       ++summary->fallback_starts_used;
       certify();

@@ -63,6 +63,14 @@ class SdpIkProblem {
     // certificate's tolerance of 0, which bounds f below) the SDP stops
     // there. Empty: the SDP always runs to convergence (as the paper).
     std::vector<int> early_stop_iterations = {4, 8, 16, 32, 64, 128, 256};
+    // Rounding candidates refined at an early stop (lowest rounded cost
+    // first, until an exact fit; >= 1). The second and later only when the
+    // first did not end at the best f of the earlier stops (a repeated f is
+    // a noisy fit or a stable local minimum). Measured, 3 against 1: body,
+    // all observed, noise-free, 100 poses: mean time 73 -> 50 ms, p75 133 ->
+    // 51 ms, median unchanged; but body, end observed, 100 mm noise: CPU
+    // +27% (docs/sdp_ik.md Sec. 3.1).
+    int early_stop_candidates = 1;
     // At an early stop whose refined pose is a near miss (f <= 1e-5 L^2),
     // this many more starts with one joint near the worst-fitted
     // observation redrawn (as the fallback below) before the SDP goes on.
@@ -89,6 +97,13 @@ class SdpIkProblem {
     // a uniform random pose; keeping the best and stopping once the
     // certificate holds. 0 disables.
     int fallback_random_starts = 60;
+    // ... and, where the lower bound d is at least f / 2, stop after this
+    // many starts in a row that did not lower f by more than the
+    // certificate's tolerance (>= 1): on noisy all-joint hands (d = 0.95 f)
+    // all 60 starts ended at the same f. Noisy body, all observed, 100
+    // poses, within 0.1 mm of the best of 20 local starts: 15 gave 97/100,
+    // 30 gave 100/100 as all 60 do (median 1.20 -> 1.06 s).
+    int fallback_patience = 30;
     double fallback_perturbation_rad = 0.3;
     uint64_t seed = 1;
     // Certified when f - d <= gap_tolerance_relative * (L^2 + f), L the

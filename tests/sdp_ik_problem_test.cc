@@ -150,6 +150,68 @@ TEST(SdpIkProblem, NoEarlyStopWithoutAnExactFit) {
   EXPECT_EQ(early_candidates, 3 * options.early_stop_iterations.size());
 }
 
+// Noisy, all observed: no early stop succeeds and every refinement ends at
+// the same f. With early_stop_candidates = 3 the first stop refines three
+// roundings (no f before it to repeat), the later ones only one each.
+TEST(SdpIkProblem, MoreEarlyStopCandidatesOnlyWhileTheFitChanges) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  Pose truth;
+  const Observations observations =
+      Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
+  SdpIkProblem::Options options;
+  options.sdp.max_time_seconds = 5.0;
+  options.fallback_random_starts = 0;
+  options.early_stop_candidates = 3;
+  SdpIkProblem sdp_ik(&skeleton, options);
+  SdpIkProblem::Summary summary;
+  Pose pose;
+  ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &summary));
+  ASSERT_EQ(summary.sdp_early_stop_iterations, -1);
+  std::vector<int> refined_per_stop(options.early_stop_iterations.size(), 0);
+  for (const SdpIkProblem::Candidate& c : summary.candidates) {
+    for (size_t k = 0; k < options.early_stop_iterations.size(); ++k) {
+      if (c.sdp_iterations == options.early_stop_iterations[k] &&
+          c.refined_cost_mm >= 0.0) {
+        ++refined_per_stop[k];
+      }
+    }
+  }
+  EXPECT_EQ(refined_per_stop.front(), 3);
+  for (size_t k = 1; k < refined_per_stop.size(); ++k) {
+    EXPECT_EQ(refined_per_stop[k], 1) << "stop " << k;
+  }
+}
+
+// Where the bound explains most of f (noisy, all observed: the relaxation
+// is nearly tight), the fallback stops after fallback_patience starts that
+// did not improve f, and ends at the f all 60 starts reach.
+TEST(SdpIkProblem, FallbackStopsWhenStartsStopImprovingANearlyTightFit) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  Pose truth;
+  const Observations observations =
+      Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
+  SdpIkProblem::Options options;
+  options.sdp.max_time_seconds = 5.0;
+  options.fallback_patience = 1000;
+  SdpIkProblem all_starts(&skeleton, options);
+  SdpIkProblem::Summary full;
+  Pose pose_full;
+  ASSERT_TRUE(all_starts.Solve(observations, &pose_full, &full));
+  ASSERT_FALSE(full.certified);
+  ASSERT_GE(full.lower_bound_mm2, 0.5 * full.objective_f_mm2);
+  EXPECT_EQ(full.fallback_starts_used, options.fallback_random_starts);
+
+  options.fallback_patience = 5;
+  SdpIkProblem patient(&skeleton, options);
+  SdpIkProblem::Summary summary;
+  Pose pose;
+  ASSERT_TRUE(patient.Solve(observations, &pose, &summary));
+  EXPECT_LT(summary.fallback_starts_used, options.fallback_random_starts);
+  EXPECT_GE(summary.fallback_starts_used, options.fallback_patience);
+  EXPECT_NEAR(summary.objective_f_mm2, full.objective_f_mm2,
+              full.gap_tolerance_mm2);
+}
+
 // A user residual on top: pull the index MCP flexion toward a target angle.
 struct AnglePrior {
   explicit AnglePrior(double target) : target(target) {}
@@ -209,6 +271,17 @@ TEST(SdpIkProblem, InvalidInputFailsWithAReason) {
   EXPECT_FALSE(bad_problem.Solve(one, &pose, &summary));
   EXPECT_NE(summary.message.find("max_refinement_iterations"),
             std::string::npos);
+  for (int which = 0; which < 2; ++which) {
+    SdpIkProblem::Options options;
+    (which == 0 ? options.early_stop_candidates : options.fallback_patience) =
+        0;
+    SdpIkProblem problem(&skeleton, options);
+    EXPECT_FALSE(problem.Solve(one, &pose, &summary));
+    EXPECT_NE(summary.message.find(which == 0 ? "early_stop_candidates"
+                                              : "fallback_patience"),
+              std::string::npos)
+        << summary.message;
+  }
   SdpIkProblem::Options unordered;
   unordered.early_stop_iterations = {16, 4};
   SdpIkProblem unordered_problem(&skeleton, unordered);

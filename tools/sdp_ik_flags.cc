@@ -21,8 +21,16 @@ DEFINE_string(sdp_early_stop, "",
               "the SDP's iterate is rounded and refined, stopping the SDP on "
               "an exact fit; 'none' runs the SDP to convergence (default: "
               "SdpIkProblem's, 4,8,16,32,64,128,256).");
+DEFINE_int32(sdp_early_stop_candidates, -1,
+             "sdp_ik: rounding candidates refined at each early stop "
+             "(default: SdpIkProblem's).");
 DEFINE_int32(fallback_starts, -1,
              "sdp_ik: seeded starts refined when the certificate fails "
+             "(default: SdpIkProblem's).");
+
+DEFINE_int32(fallback_patience, -1,
+             "sdp_ik: stop the fallback after this many starts in a row "
+             "without a lower f, where the bound explains most of f "
              "(default: SdpIkProblem's).");
 
 namespace ceres_ik {
@@ -39,6 +47,12 @@ bool ApplySdpIkFlags(SdpIkProblem::Options* options, std::string* error) {
   }
   if (FLAGS_sdp_max_iterations > 0) {
     options->sdp.max_iterations = FLAGS_sdp_max_iterations;
+  }
+  if (FLAGS_sdp_early_stop_candidates >= 0) {
+    options->early_stop_candidates = FLAGS_sdp_early_stop_candidates;
+  }
+  if (FLAGS_fallback_patience >= 0) {
+    options->fallback_patience = FLAGS_fallback_patience;
   }
   if (FLAGS_fallback_starts >= 0) {
     options->fallback_random_starts = FLAGS_fallback_starts;
