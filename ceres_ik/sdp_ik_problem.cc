@@ -86,6 +86,11 @@ bool SdpIkProblem::Options::IsValid(std::string* error) const {
     *error = "fallback_patience must be >= 1";
     return false;
   }
+  if (!(early_stop_redraw_relative >= 0.0) ||
+      !std::isfinite(early_stop_redraw_relative)) {
+    *error = "early_stop_redraw_relative must be finite and >= 0";
+    return false;
+  }
   if (early_stop_redraws < 0) {
     *error = "early_stop_redraws must be >= 0";
     return false;
@@ -399,14 +404,14 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
         refiner.Refine(rounded[order[c]].pose, first + order[c]);
       }
     }
-    // A near miss (f <= kNearMissRelative L^2, e.g. the CMU wrist flipped
-    // by 140 deg at 0.32 mm; far above any noisy all-joint fit's f) gets
+    // A miss by f <= early_stop_redraw_relative L^2 (e.g. the CMU wrist
+    // flipped by 140 deg at 0.32 mm, a body limb in the wrong basin) gets
     // early_stop_redraws starts with one joint near the worst fit redrawn,
     // as the fallback does, so that the SDP can stop here.
-    constexpr double kNearMissRelative = 1e-5;
     for (int k = 0;
          k < options_.early_stop_redraws && !refiner.BestWithinGap(1e-3) &&
-         refiner.best_objective() <= kNearMissRelative * scale2;
+         refiner.best_objective() <=
+             options_.early_stop_redraw_relative * scale2;
          ++k) {
       Pose redrawn;
       if (!RedrawJointNearWorstFit(*skeleton_, observations, refiner.best(), k,

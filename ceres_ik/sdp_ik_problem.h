@@ -71,10 +71,16 @@ class SdpIkProblem {
     // 51 ms, median unchanged; but body, end observed, 100 mm noise: CPU
     // +27% (docs/sdp_ik.md Sec. 3.1).
     int early_stop_candidates = 1;
-    // At an early stop whose refined pose is a near miss (f <= 1e-5 L^2),
-    // this many more starts with one joint near the worst-fitted
-    // observation redrawn (as the fallback below) before the SDP goes on.
+    // At an early stop whose best refined pose misses by f <=
+    // early_stop_redraw_relative L^2 (L the relaxation's length scale), this
+    // many more starts with one joint near the worst-fitted observation
+    // redrawn (as the fallback below) before the SDP goes on. 1e-2 against
+    // the earlier 1e-5 (near misses only), 100 noise-free poses: body, all
+    // observed, CPU 7.0-7.5 -> 3.8 s, median 20-28 -> 14 ms; end-observed
+    // and noisy medians the same or lower, noisy end-observed CPU +30-40%
+    // (docs/sdp_ik.md Sec. 3.1).
     int early_stop_redraws = 3;
+    double early_stop_redraw_relative = 1e-2;
     // Refine the rounding candidates in order of rounded cost until f - d is
     // within a thousandth of the certificate's tolerance (true), or only the
     // one with the lowest rounded cost (false).

@@ -131,6 +131,7 @@ TEST(SdpIkProblem, NoEarlyStopWithoutAnExactFit) {
   SdpIkProblem::Options options;
   options.sdp.max_time_seconds = 5.0;
   options.fallback_random_starts = 0;
+  options.early_stop_redraws = 0;  // Count the roundings only.
   SdpIkProblem sdp_ik(&skeleton, options);
   SdpIkProblem::Summary summary;
   Pose pose;
@@ -161,6 +162,7 @@ TEST(SdpIkProblem, MoreEarlyStopCandidatesOnlyWhileTheFitChanges) {
   SdpIkProblem::Options options;
   options.sdp.max_time_seconds = 5.0;
   options.fallback_random_starts = 0;
+  options.early_stop_redraws = 0;  // Count the roundings only.
   options.early_stop_candidates = 3;
   SdpIkProblem sdp_ik(&skeleton, options);
   SdpIkProblem::Summary summary;
@@ -282,6 +284,13 @@ TEST(SdpIkProblem, InvalidInputFailsWithAReason) {
               std::string::npos)
         << summary.message;
   }
+  SdpIkProblem::Options nan_redraw;
+  nan_redraw.early_stop_redraw_relative = std::nan("");
+  SdpIkProblem nan_redraw_problem(&skeleton, nan_redraw);
+  EXPECT_FALSE(nan_redraw_problem.Solve(one, &pose, &summary));
+  EXPECT_NE(summary.message.find("early_stop_redraw_relative"),
+            std::string::npos)
+      << summary.message;
   SdpIkProblem::Options unordered;
   unordered.early_stop_iterations = {16, 4};
   SdpIkProblem unordered_problem(&skeleton, unordered);
