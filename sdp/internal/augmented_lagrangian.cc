@@ -8,6 +8,17 @@ namespace ceres_ik {
 namespace sdp {
 namespace internal {
 
+namespace {
+
+// out += 2 cu diag(cs) cu^T Z (the low-rank objective of a block).
+void AddLowRankObjective(const Block& b, const Eigen::Map<const RowMatrix>& Z,
+                         Eigen::Map<RowMatrix>* out) {
+  const Eigen::MatrixXd w = b.cu.transpose() * Z;
+  out->noalias() += b.cu * ((2.0 * b.cs).asDiagonal() * w);
+}
+
+}  // namespace
+
 void Model::Forward(const Eigen::VectorXd& x, double* obj,
                     Eigen::VectorXd* ax) const {
   *obj = 0.0;
@@ -15,6 +26,19 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
   for (size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     const auto Yk = Y(x, static_cast<int>(k));
+    if (b.low_rank_c()) {
+      const Eigen::MatrixXd w = b.cu.transpose() * Yk;
+      *obj += w.rowwise().squaredNorm().dot(b.cs);
+      for (int p : b.alm_pos) {
+        const int r = b.prow[p], c = b.pcol[p];
+        double d = Yk.row(r).dot(Yk.row(c));
+        if (r != c) d *= 2.0;
+        for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+          (*ax)(b.cidx[q]) += b.cval[q] * d;
+        }
+      }
+      continue;
+    }
     const int np = static_cast<int>(b.prow.size());
     for (int p = 0; p < np; ++p) {
       const int r = b.prow[p], c = b.pcol[p];
@@ -34,29 +58,36 @@ void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
     const Block& b = blocks_[k];
     const auto Yk = Y(x, static_cast<int>(k));
     Eigen::Map<RowMatrix> Gk(grad->data() + b.offset, b.n, b.rank);
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) {
-      double coef = b.pc[p];
+    const auto add = [&](int p, double coef) {
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         coef -= lambda(b.cidx[q]) * b.cval[q];
       }
-      if (coef == 0.0) continue;
+      if (coef == 0.0) return;
       const int r = b.prow[p], c = b.pcol[p];
       Gk.row(r) += (2.0 * coef) * Yk.row(c);
       if (r != c) Gk.row(c) += (2.0 * coef) * Yk.row(r);
+    };
+    if (b.low_rank_c()) {
+      AddLowRankObjective(b, Yk, &Gk);
+      for (int p : b.alm_pos) add(p, 0.0);
+      continue;
     }
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) add(p, b.pc[p]);
   }
 }
 
 void Model::Coefficients(const Eigen::VectorXd& lambda,
-                         std::vector<std::vector<double>>* coef) const {
+                         std::vector<std::vector<double>>* coef,
+                         bool without_low_rank) const {
   coef->resize(blocks_.size());
   for (size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     const int np = static_cast<int>(b.prow.size());
     (*coef)[k].resize(np);
+    const bool skip_c = without_low_rank && b.low_rank_c();
     for (int p = 0; p < np; ++p) {
-      double c = b.pc[p];
+      double c = skip_c ? 0.0 : b.pc[p];
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         c -= lambda(b.cidx[q]) * b.cval[q];
       }
@@ -72,14 +103,20 @@ void Model::ApplyCoefficients(const std::vector<std::vector<double>>& coef,
     const Block& b = blocks_[k];
     const auto Zk = Y(z, static_cast<int>(k));
     Eigen::Map<RowMatrix> Ok(out->data() + b.offset, b.n, b.rank);
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) {
+    const auto add = [&](int p) {
       const double c = 2.0 * coef[k][p];
-      if (c == 0.0) continue;
+      if (c == 0.0) return;
       const int r = b.prow[p], cc = b.pcol[p];
       Ok.row(r) += c * Zk.row(cc);
       if (r != cc) Ok.row(cc) += c * Zk.row(r);
+    };
+    if (b.low_rank_c()) {
+      AddLowRankObjective(b, Zk, &Ok);
+      for (int p : b.alm_pos) add(p);
+      continue;
     }
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) add(p);
   }
 }
 

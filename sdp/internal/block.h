@@ -66,6 +66,17 @@ struct Block {
   // Diagonal blocks: x_j = var_scale[j] * x'_j, the solver works with x'
   // (empty: all 1). See Model::ScaleLpColumns.
   std::vector<double> var_scale;
+  // A dense objective of low rank (Model::DetectLowRankObjective; theta*:
+  // C = J = e e^T): C_k = cu diag(cs) cu^T (cu n x q, orthonormal columns;
+  // empty: not used). pc still holds every entry of C for the certificate,
+  // the bound and the Newton-KKT system; the per-iteration functions
+  // (Forward, Backward, the Hessian's coefficients) apply C through cu, cs
+  // and visit only the positions in alm_pos (those with constraint
+  // entries): O((|alm_pos| + q n) r) instead of O(|positions| r).
+  Eigen::MatrixXd cu;
+  Eigen::VectorXd cs;
+  std::vector<int> alm_pos;
+  bool low_rank_c() const { return cs.size() > 0; }
 };
 
 }  // namespace internal

@@ -14,7 +14,7 @@ void AugmentedLagrangianHessian::Linearize(const Eigen::VectorXd& x,
   x_ = &x;
   sigma_ = sigma;
   const Eigen::VectorXd lambda = y - sigma * residual;
-  model_.Coefficients(lambda, &coef_);
+  model_.Coefficients(lambda, &coef_, true);
   model_.Weingarten(x, grad_e, &wein_);
 }
 
@@ -25,7 +25,7 @@ double AugmentedLagrangianHessian::CurvatureScale() const {
     const Block& b = model_.block(k);
     n += b.n;
     for (size_t p = 0; p < b.prow.size(); ++p) {
-      const double c = 2.0 * coef_[k][p];
+      const double c = 2.0 * (coef_[k][p] + (b.low_rank_c() ? b.pc[p] : 0.0));
       s2 += (b.prow[p] == b.pcol[p] ? 1.0 : 2.0) * c * c;
     }
   }

@@ -152,6 +152,59 @@ void Model::SetLinearConstraint(const MergedEntries& merged) {
 // reach 4900, i.e. 2e-4 scaled) are rescaled, x_j = s_j x'_j with s_j =
 // 1 / ||column j||, so that the squared-slack factor v'_j = sqrt(x'_j) is
 // O(1) like the PSD factors. Columns with norms in [0.1, 10] are left alone.
+// C_k = cu diag(cs) cu^T when C_k is at least half dense and of a rank q
+// small enough that applying it through the factors (2 q n r flops) costs
+// less than half of the positions it removes from the per-iteration loops
+// (4 r flops each), at most kMaxLowRankObjective. The row space of C_k is
+// found by Gram-Schmidt over its rows, stopped as soon as the rank exceeds
+// the limit (O(n q^2) then), and the factorisation is accepted only if it
+// reproduces every entry to kLowRankObjectiveTolerance. theta*: C = J, q = 1
+// (theta1: 1275 positions, 103 with constraints).
+void Model::DetectLowRankObjective(Block* blk) const {
+  constexpr int kMaxLowRankObjective = 8;
+  constexpr double kLowRankObjectiveTolerance = 1e-13;
+  if (blk->diagonal) return;
+  const int n = blk->n, np = static_cast<int>(blk->prow.size());
+  std::vector<int> alm_pos;
+  int c_only = 0;
+  for (int p = 0; p < np; ++p) {
+    if (blk->pstart[p] < blk->pstart[p + 1]) {
+      alm_pos.push_back(p);
+    } else if (blk->pc[p] != 0.0) {
+      ++c_only;
+    }
+  }
+  const int q_max = std::min(kMaxLowRankObjective, c_only / (2 * n));
+  if (q_max < 1 || 4L * c_only < static_cast<long>(n) * (n + 1)) return;
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
+  for (int p = 0; p < np; ++p) {
+    C(blk->prow[p], blk->pcol[p]) = blk->pc[p];
+    C(blk->pcol[p], blk->prow[p]) = blk->pc[p];
+  }
+  const double cmax = C.cwiseAbs().maxCoeff();
+  if (!(cmax > 0.0)) return;
+  Eigen::MatrixXd Q(n, 0);
+  for (int i = 0; i < n; ++i) {
+    Eigen::VectorXd v = C.col(i);
+    for (int pass = 0; pass < 2; ++pass) v -= Q * (Q.transpose() * v);
+    const double nv = v.norm();
+    if (!(nv > 1e-10 * cmax)) continue;
+    if (Q.cols() == q_max) return;
+    Q.conservativeResize(n, Q.cols() + 1);
+    Q.col(Q.cols() - 1) = v / nv;
+  }
+  const Eigen::MatrixXd M = Q.transpose() * C * Q;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M);
+  const Eigen::MatrixXd cu = Q * eig.eigenvectors();
+  const Eigen::VectorXd cs = eig.eigenvalues();
+  const double err =
+      (C - cu * cs.asDiagonal() * cu.transpose()).cwiseAbs().maxCoeff();
+  if (!(err <= kLowRankObjectiveTolerance * cmax)) return;
+  blk->cu = cu;
+  blk->cs = cs;
+  blk->alm_pos = alm_pos;
+}
+
 void Model::ScaleLpColumns(Block* blk) {
   if (!blk->diagonal) return;
   const int np = static_cast<int>(blk->prow.size());
@@ -437,6 +490,7 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
     block_m_[k] += static_cast<int>(blk.groups.size());
     num_groups_ += static_cast<int>(blk.groups.size());
     ScaleLpColumns(&blk);
+    DetectLowRankObjective(&blk);
   }
   for (char c : boundary_) num_boundary_ += c;
   trace_bound_.assign(K, std::numeric_limits<double>::infinity());

@@ -83,10 +83,14 @@ class Model {
   // grad += 2 (C - sum lambda_i A_i) Y.
   void Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
                 Eigen::VectorXd* grad) const;
-  // coef_p = C_p - sum_i lambda_i (A_i)_p per block position.
+  // coef_p = C_p - sum_i lambda_i (A_i)_p per block position; with
+  // without_low_rank, C_p is left out on blocks with Block::low_rank_c()
+  // (coef_p = 0 at positions without constraint entries there).
   void Coefficients(const Eigen::VectorXd& lambda,
-                    std::vector<std::vector<double>>* coef) const;
-  // out += 2 S Z with S given by its position coefficients.
+                    std::vector<std::vector<double>>* coef,
+                    bool without_low_rank = false) const;
+  // out += 2 S Z with S given by its position coefficients from
+  // Coefficients(lambda, coef, true) plus the low-rank C.
   void ApplyCoefficients(const std::vector<std::vector<double>>& coef,
                          const Eigen::VectorXd& z, Eigen::VectorXd* out) const;
   // delta = A(Y U^T + U Y^T), the derivative of A(X) along U.
@@ -152,6 +156,7 @@ class Model {
   bool IsBoundaryConstraint(const MergedEntries& merged, double rhs) const;
   void SetLinearConstraint(const MergedEntries& merged);
   void ScaleLpColumns(Block* blk);
+  void DetectLowRankObjective(Block* blk) const;
   void BuildLeastSquaresDirection(bool with_objective);
   double InferTraceBound(int k) const;
 

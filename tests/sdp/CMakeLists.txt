@@ -5,3 +5,4 @@ ceres_ik_test(sdp_eigensolver_test SOURCES eigensolver_test.cc LIBS CeresIk::sdp
 ceres_ik_test(sdp_solver_test SOURCES solver_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_sdplib_test SOURCES sdplib_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_preconditioner_test SOURCES preconditioner_test.cc LIBS CeresIk::sdp)
+ceres_ik_test(sdp_augmented_lagrangian_test SOURCES augmented_lagrangian_test.cc LIBS CeresIk::sdp)
