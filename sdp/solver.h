@@ -97,11 +97,12 @@ class Solver {
     // Trust region (docs/sdp_solver.md Sec. 3.3): truncated CG
     // preconditioned by M = I + (sigma / c) J_t^T J_t (the penalty part of
     // the Hessian, J_t the tangent-projected constraint Jacobian, applied
-    // by a sparse Cholesky factorisation of c / sigma I + J_t J_t^T), with
-    // c = preconditioner_curvature * the RMS eigenvalue of 2 S_lambda; not
-    // used when J_t is much denser than the data (a large block with a trace
-    // group or a^T Y = 0). Formed anew after preconditioner_refresh accepted
-    // steps and when sigma changes.
+    // by a sparse (dense when it fills) Cholesky factorisation of
+    // c / sigma I + J_t J_t^T), with c = preconditioner_curvature * the RMS
+    // eigenvalue of 2 S_lambda; not used when J_t is much denser than the
+    // data (a large block with a^T Y = 0; on a trace sphere the rows of J
+    // are used unprojected). Formed anew after preconditioner_refresh
+    // accepted steps and when sigma changes.
     bool preconditioner = true;
     double preconditioner_curvature = 0.3;
     int preconditioner_refresh = 3;

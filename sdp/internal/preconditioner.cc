@@ -11,6 +11,14 @@ namespace sdp {
 namespace internal {
 namespace {
 constexpr double kMaxJacobianRatio = 2.0;
+// Dense Cholesky of c / sigma I + J_t J_t^T when its sparse factor fills
+// more than this fraction of the triangle, for m in [kMinDenseGram,
+// kMaxDenseGram] (below, both are cheap): the sparse factorisation then does
+// about as many flops as the dense one, without blocking (theta2, m = 497,
+// fill 44%: 320 -> 225 ms CPU; theta1, 27%, and the IK hand, 31%, stay
+// sparse).
+constexpr double kDenseFill = 0.35;
+constexpr int kMinDenseGram = 100, kMaxDenseGram = 2000;
 }  // namespace
 
 void PenaltyPreconditioner::BuildStructure() {
@@ -113,6 +121,7 @@ void PenaltyPreconditioner::BuildStructure() {
   for (int k = 0; k < K; ++k)
     scratch_[k].setZero(model_.block(k).n, model_.block(k).rank);
   analyzed_nonzeros_ = -1;
+  dense_ = false;
 }
 
 bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
@@ -157,13 +166,27 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
   }
   gram_ = jt_ * jt_.transpose();
   for (int a = 0; a < m; ++a) gram_.coeffRef(a, a) += c / sigma;
+  w_.resize(m);
+  u_.resize(m);
+  dense_active_ = dense_;
+  if (dense_) {
+    dense_llt_.compute(Eigen::MatrixXd(gram_));
+    return dense_llt_.info() == Eigen::Success;
+  }
   if (gram_.nonZeros() != analyzed_nonzeros_) {
     llt_.analyzePattern(gram_);
     analyzed_nonzeros_ = gram_.nonZeros();
   }
   llt_.factorize(gram_);
-  w_.resize(m);
-  u_.resize(m);
+  // A factor with much fill (theta2: 44% of the triangle for m = 497; J_t
+  // J_t^T has the pattern of the line graph of a random graph) is faster
+  // dense from the next Setup on: blocked factorisation and solves.
+  if (llt_.info() == Eigen::Success && m >= kMinDenseGram &&
+      m <= kMaxDenseGram &&
+      static_cast<double>(llt_.matrixL().nestedExpression().nonZeros()) >
+          kDenseFill * 0.5 * m * (m + 1.0)) {
+    dense_ = true;
+  }
   return llt_.info() == Eigen::Success;
 }
 
@@ -183,11 +206,15 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
     }
     w_(a) = s;
   }
-  const auto& perm = llt_.permutationP().indices();
-  for (int a = 0; a < m; ++a) u_(perm(a)) = w_(a);
-  llt_.matrixL().solveInPlace(u_);
-  llt_.matrixU().solveInPlace(u_);
-  for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
+  if (dense_active_) {
+    dense_llt_.solveInPlace(w_);
+  } else {
+    const auto& perm = llt_.permutationP().indices();
+    for (int a = 0; a < m; ++a) u_(perm(a)) = w_(a);
+    llt_.matrixL().solveInPlace(u_);
+    llt_.matrixU().solveInPlace(u_);
+    for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
+  }
   *z = r;
   for (int a = 0; a < m; ++a) {
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {

@@ -16,6 +16,7 @@
 #ifndef CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_
 #define CERES_IK_SDP_INTERNAL_PRECONDITIONER_H_
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -40,6 +41,8 @@ class PenaltyPreconditioner {
   // True when M is formed from an approximation of J_t (rows not projected
   // on a block with a trace group): the caller must project Apply's result.
   bool project_output() const { return project_output_; }
+  // The current factorisation is dense (its sparse one filled, Setup).
+  bool dense() const { return dense_active_; }
 
  private:
   // The sparsity pattern of J_t for the current ranks.
@@ -71,6 +74,10 @@ class PenaltyPreconditioner {
   Eigen::SparseMatrix<double> gram_;
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
   Eigen::Index analyzed_nonzeros_ = -1;
+  // Dense factorisation instead of llt_ (decided after the first sparse
+  // one, see Setup); dense_active_: the current factor is dense_llt_.
+  bool dense_ = false, dense_active_ = false;
+  Eigen::LLT<Eigen::MatrixXd> dense_llt_;
   std::vector<RowMatrix> scratch_;  // per block, n_k x r_k, kept zero
   Eigen::VectorXd w_, u_;
 };

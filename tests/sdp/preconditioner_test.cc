@@ -103,13 +103,14 @@ TEST(PenaltyPreconditioner, InvertsTheDensePenaltyMatrixOnTheTangentSpace) {
   }
 }
 
-// Lovasz theta of the 7-cycle with chords (0, 3), (2, 5): trace X = 1 is
-// the Frobenius sphere, the edge constraints X_ij = 0 go to the ALM. The
-// preconditioner uses the unprojected rows of J there (dense J_t on the
-// block otherwise), i.e. M = I + (sigma / c) J^T J, and asks for its result
-// to be projected.
-TEST(PenaltyPreconditioner, TraceSphereUsesTheUnprojectedJacobian) {
-  const int n = 7;
+// Lovasz theta of a graph on n vertices: trace X = 1 is the Frobenius
+// sphere, the edge constraints X_ij = 0 go to the ALM. The preconditioner
+// uses the unprojected rows of J there (dense J_t on the block otherwise),
+// i.e. M = I + (sigma / c) J^T J, and asks for its result to be projected.
+// The second Setup is dense when the first sparse factor filled
+// (`expect_dense`).
+void CheckTraceSphere(int n, const std::vector<std::pair<int, int>>& edges,
+                      bool expect_dense) {
   Problem p;
   p.set_sense(Sense::kMaximize);
   p.AddPsdBlock(n);
@@ -117,8 +118,6 @@ TEST(PenaltyPreconditioner, TraceSphereUsesTheUnprojectedJacobian) {
     for (int j = i; j < n; ++j) p.AddObjectiveEntry(0, i, j, 1.0);
   const int tr = p.AddConstraint(1.0);
   for (int i = 0; i < n; ++i) p.AddConstraintEntry(tr, 0, i, i, 1.0);
-  std::vector<std::pair<int, int>> edges = {{0, 3}, {2, 5}};
-  for (int i = 0; i < n; ++i) edges.emplace_back(i, (i + 1) % n);
   for (const auto& e : edges) {
     const int c = p.AddConstraint(0.0);
     p.AddConstraintEntry(c, 0, std::min(e.first, e.second),
@@ -138,24 +137,44 @@ TEST(PenaltyPreconditioner, TraceSphereUsesTheUnprojectedJacobian) {
   const Eigen::MatrixXd J = Jacobian(model, x, false);
   const double sigma = 50.0, c = 0.3;
   PenaltyPreconditioner prec(model);
-  ASSERT_TRUE(prec.Setup(x, sigma, c));
-  EXPECT_TRUE(prec.project_output());
-  const int nv = model.num_vars();
-  const Eigen::MatrixXd M =
-      Eigen::MatrixXd::Identity(nv, nv) + (sigma / c) * J.transpose() * J;
-  for (int trial = 0; trial < 3; ++trial) {
-    Eigen::VectorXd v(nv);
-    for (int i = 0; i < nv; ++i) v(i) = g(rng);
-    Eigen::VectorXd z;
-    prec.Apply(M * v, &z);
-    EXPECT_LE((z - v).norm(), kTolerance * (1.0 + sigma) * v.norm());
-    // P M^{-1} P is positive definite on the tangent space.
-    Eigen::VectorXd t = v;
-    model.Project(x, &t);
-    prec.Apply(t, &z);
-    model.Project(x, &z);
-    EXPECT_GT(t.dot(z), 0.0);
+  for (int setup = 0; setup < 2; ++setup) {
+    SCOPED_TRACE("setup " + std::to_string(setup));
+    ASSERT_TRUE(prec.Setup(x, sigma, c));
+    EXPECT_TRUE(prec.project_output());
+    EXPECT_EQ(prec.dense(), expect_dense && setup == 1);
+    const int nv = model.num_vars();
+    const Eigen::MatrixXd M =
+        Eigen::MatrixXd::Identity(nv, nv) + (sigma / c) * J.transpose() * J;
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd v(nv);
+      for (int i = 0; i < nv; ++i) v(i) = g(rng);
+      Eigen::VectorXd z;
+      prec.Apply(M * v, &z);
+      EXPECT_LE((z - v).norm(), kTolerance * (1.0 + sigma) * v.norm());
+      // P M^{-1} P is positive definite on the tangent space.
+      Eigen::VectorXd t = v;
+      model.Project(x, &t);
+      prec.Apply(t, &z);
+      model.Project(x, &z);
+      EXPECT_GT(t.dot(z), 0.0);
+    }
   }
+}
+
+// The 7-cycle with chords (0, 3), (2, 5): a sparse factor.
+TEST(PenaltyPreconditioner, TraceSphereUsesTheUnprojectedJacobian) {
+  std::vector<std::pair<int, int>> edges = {{0, 3}, {2, 5}};
+  for (int i = 0; i < 7; ++i) edges.emplace_back(i, (i + 1) % 7);
+  CheckTraceSphere(7, edges, false);
+}
+
+// K_16: J J^T has the pattern of the line graph of K_16 (each of the 120
+// rows meets 28 others), whose factor fills; the second Setup is dense.
+TEST(PenaltyPreconditioner, FilledFactorGoesDense) {
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 16; ++i)
+    for (int j = i + 1; j < 16; ++j) edges.emplace_back(i, j);
+  CheckTraceSphere(16, edges, true);
 }
 
 TEST(PenaltyPreconditioner, NotUsedWithoutConstraints) {
