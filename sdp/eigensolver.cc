@@ -6,6 +6,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "sdp/internal/logging.h"
 
@@ -81,19 +82,33 @@ MinEigenResult MinEigenpair(const Eigen::SparseMatrix<double>& S,
   result.value = rho - eigs.eigenvalues()(0);
   result.vector = eigs.eigenvectors().col(0);
   // Lanczos finds a Ritz value >= lambda_min; it may have missed a smaller
-  // eigenvalue. Verify: S - (value - delta) I must be positive definite.
-  const double delta = std::max(
-      1e-9 * rho, (S * result.vector - result.value * result.vector).norm());
-  Eigen::SparseMatrix<double> shifted = S;
-  for (int i = 0; i < n; ++i) shifted.coeffRef(i, i) -= result.value - delta;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(shifted);
-  if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 0.0).any()) {
-    VLOG(1) << "Lanczos value " << result.value
-            << " not verified by LDL^T; dense fallback (n = " << n << ")";
-    return Dense(S);
+  // eigenvalue. Verify: S - (value - delta) I must be positive definite
+  // (sparse LDL^T, all pivots > 0). The smallest margin that verifies is
+  // used, from a round-off floor up: a fixed 1e-9 rho (the only margin
+  // before) exceeded the certificate tolerance on arch0 (rho ~ 76 scaled:
+  // lambda_min reported as -7.6e-8 = -3.2e-7 in user units at a point whose
+  // dense lambda_min is -2e-12, so the staircase climbed from rank 19 to 82
+  // and the gap stayed at 1.1e-6 = delta T).
+  const double residual =
+      (S * result.vector - result.value * result.vector).norm();
+  const double floor =
+      std::max(1e-12, 10.0 * n * std::numeric_limits<double>::epsilon()) *
+      rho;
+  for (const double delta :
+       {floor, std::max(floor, 1e-3 * residual), std::max(floor, residual),
+        std::max(1e-9 * rho, residual)}) {
+    Eigen::SparseMatrix<double> shifted = S;
+    for (int i = 0; i < n; ++i) shifted.coeffRef(i, i) -= result.value - delta;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(shifted);
+    if (ldlt.info() == Eigen::Success &&
+        (ldlt.vectorD().array() > 0.0).all()) {
+      result.value -= delta;
+      return result;
+    }
   }
-  result.value -= delta;
-  return result;
+  VLOG(1) << "Lanczos value " << result.value
+          << " not verified by LDL^T; dense fallback (n = " << n << ")";
+  return Dense(S);
 }
 
 }  // namespace sdp

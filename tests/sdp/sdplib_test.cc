@@ -120,10 +120,6 @@ const std::map<std::string, std::string>& KnownFailing() {
   static const std::map<std::string, std::string> known = {
       {"hinf1", "augmented Lagrangian stalls at 3.5e-5"},
       {"hinf2", "augmented Lagrangian stalls at 2.1e-4"},
-      {"control2", "augmented Lagrangian stalls (objective off by 0.14)"},
-      {"arch0",
-       "too slow: objective 9e-9 from csdp but no certificate within "
-       "15 s"},
   };
   return known;
 }
