@@ -92,16 +92,14 @@ MinEigenResult MinEigenpair(const Eigen::SparseMatrix<double>& S,
   const double residual =
       (S * result.vector - result.value * result.vector).norm();
   const double floor =
-      std::max(1e-12, 10.0 * n * std::numeric_limits<double>::epsilon()) *
-      rho;
+      std::max(1e-12, 10.0 * n * std::numeric_limits<double>::epsilon()) * rho;
   for (const double delta :
        {floor, std::max(floor, 1e-3 * residual), std::max(floor, residual),
         std::max(1e-9 * rho, residual)}) {
     Eigen::SparseMatrix<double> shifted = S;
     for (int i = 0; i < n; ++i) shifted.coeffRef(i, i) -= result.value - delta;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(shifted);
-    if (ldlt.info() == Eigen::Success &&
-        (ldlt.vectorD().array() > 0.0).all()) {
+    if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) {
       result.value -= delta;
       return result;
     }
