@@ -7,6 +7,10 @@
 namespace ceres_ik {
 namespace sdp {
 namespace internal {
+namespace {
+// Smallest radius an inner solve starts from, relative to sqrt(sum_k n_k).
+constexpr double kMinStartRadius = 1e-8;
+}  // namespace
 
 TrustRegionSolver::TrustRegionSolver(const Model& model,
                                      const TrustRegionOptions& options)
@@ -121,6 +125,12 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
   for (const Block& b : model_.blocks()) delta_bar += b.n;
   delta_bar = std::sqrt(delta_bar);
   if (radius_ <= 0.0) radius_ = delta_bar / 8.0;
+  // A radius that collapsed in the previous solve (round-off at a large
+  // penalty) starts the next subproblem (new y, sigma) from a floor:
+  // otherwise every later solve gave up after 2-3 rejected steps with a
+  // growing gradient, and the multiplier updates y -= sigma h at sigma 1e10
+  // ran away (hinf2: objective 10.97 -> 8e-5 within one level).
+  radius_ = std::max(radius_, kMinStartRadius * delta_bar);
   prec_valid_ = false;  // formed anew in every solve
   Eigen::VectorXd eta(nv), heta(nv), x_new(nv), grad_new(nv), res_new;
   for (int it = 0; it < max_iterations; ++it) {
