@@ -168,8 +168,11 @@ class Solver {
     bool kkt_newton = true;
     double kkt_newton_infeasibility = 1e-3;
     int max_kkt_iterations = 30;
-    // PSD blocks up to this size use the dense eigensolver for lambda_min.
-    int dense_eigen_max_size = 100;
+    // PSD blocks up to this size use the dense eigensolver for lambda_min
+    // (a transient n x n matrix). Lanczos on the clustered spectrum of S at
+    // a low-rank optimum (rank(X) eigenvalues ~0) was 30x slower for
+    // n = 161 (arch0: 1.66 s vs 51 ms of certificates per solve).
+    int dense_eigen_max_size = 200;
     // 0: silent; 1: one VLOG(1)-equivalent line per level; 2: per outer
     // iteration. Messages go to glog at INFO.
     int verbosity = 0;

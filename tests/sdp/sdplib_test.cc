@@ -149,7 +149,11 @@ TEST_P(Sdplib, MatchesTableAndCsdp) {
   std::string error;
   ASSERT_TRUE(ReadSdpa(file, &problem, &error)) << error;
   Solver::Options options;
-  options.max_time_seconds = 15.0;  // keeps the whole suite within budget
+  // A cap that keeps the whole suite within budget; the slowest instances
+  // take 4-7 s on a quiet machine (arch0, control2) and up to 2x that with
+  // other jobs on the cores (arch0 hit 15 s under ctest -j2 and a loaded
+  // machine).
+  options.max_time_seconds = 30.0;
   Solution solution;
   Solver::Summary summary;
   Solver::Solve(options, problem, &solution, &summary);
