@@ -170,6 +170,7 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
   u_.resize(m);
   dense_active_ = dense_;
   if (dense_) {
+    setup_flops_ = m * (m + 1.0) * (m + 2.0) / 6.0;
     dense_llt_.compute(Eigen::MatrixXd(gram_));
     return dense_llt_.info() == Eigen::Success;
   }
@@ -178,6 +179,14 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
     analyzed_nonzeros_ = gram_.nonZeros();
   }
   llt_.factorize(gram_);
+  {
+    const auto& L = llt_.matrixL().nestedExpression();
+    setup_flops_ = 0.0;
+    for (int j = 0; j < L.outerSize(); ++j) {
+      const double c = L.outerIndexPtr()[j + 1] - L.outerIndexPtr()[j];
+      setup_flops_ += c * c;
+    }
+  }
   // A factor with much fill (theta2: 44% of the triangle for m = 497; J_t
   // J_t^T has the pattern of the line graph of a random graph) is faster
   // dense from the next Setup on: blocked factorisation and solves.

@@ -43,6 +43,9 @@ class PenaltyPreconditioner {
   bool project_output() const { return project_output_; }
   // The current factorisation is dense (its sparse one filled, Setup).
   bool dense() const { return dense_active_; }
+  // Flops of the last Setup's factorisation: m^3 / 3 dense, sum_j c_j^2
+  // sparse (c_j the nonzeros of column j of the factor).
+  double setup_flops() const { return setup_flops_; }
 
  private:
   // The sparsity pattern of J_t for the current ranks.
@@ -77,6 +80,7 @@ class PenaltyPreconditioner {
   // Dense factorisation instead of llt_ (decided after the first sparse
   // one, see Setup); dense_active_: the current factor is dense_llt_.
   bool dense_ = false, dense_active_ = false;
+  double setup_flops_ = 0.0;
   Eigen::LLT<Eigen::MatrixXd> dense_llt_;
   std::vector<RowMatrix> scratch_;  // per block, n_k x r_k, kept zero
   Eigen::VectorXd w_, u_;

@@ -112,6 +112,24 @@ void TrustRegionSolver::TruncatedCg(const Eigen::VectorXd& g,
   }
 }
 
+bool TrustRegionSolver::Amortized() const {
+  // Flops of one Hessian-vector product: 4 per visited position and factor
+  // column (both triangles, 2 S U and the penalty term), the low-rank
+  // objective's 4 n q per column, and ~10 per variable for the rest.
+  double hv = 10.0 * model_.num_vars();
+  for (const Block& b : model_.blocks()) {
+    const double visited =
+        b.low_rank_c()
+            ? static_cast<double>(b.alm_pos.size()) + b.n * b.cs.size()
+            : static_cast<double>(b.prow.size());
+    hv += 4.0 * (visited + b.cidx.size()) * b.rank;
+  }
+  return static_cast<double>(cg_iterations_ + preconditioner_applies_ -
+                             work_at_setup_) *
+             hv >=
+         preconditioner_.setup_flops();
+}
+
 InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
                                         const Eigen::VectorXd& y, double sigma,
                                         double tolerance, int max_iterations,
@@ -131,7 +149,14 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
   // growing gradient, and the multiplier updates y -= sigma h at sigma 1e10
   // ran away (hinf2: objective 10.97 -> 8e-5 within one level).
   radius_ = std::max(radius_, kMinStartRadius * delta_bar);
-  prec_valid_ = false;  // formed anew in every solve
+  // Formed anew in every solve, unless its set-up has not paid for itself
+  // yet (Amortized) at the same ranks; it is then applied as a stale one
+  // (projected).
+  if (prec_valid_ && x_prec_size_ == nv && !Amortized()) {
+    prec_age_ = std::max(prec_age_, 1);
+  } else {
+    prec_valid_ = false;
+  }
   Eigen::VectorXd eta(nv), heta(nv), x_new(nv), grad_new(nv), res_new;
   for (int it = 0; it < max_iterations; ++it) {
     g = grad_e;
@@ -169,13 +194,15 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     if (options_.preconditioner && model_.num_alm() > 0 &&
         (prec_wanted_ || options_.preconditioner_min_cg_iterations == 0)) {
       if (!prec_valid_ || sigma != prec_sigma_ ||
-          prec_age_ >= options_.preconditioner_refresh) {
+          (prec_age_ >= options_.preconditioner_refresh && Amortized())) {
         prec_age_ = 0;
         prec_sigma_ = sigma;
         ++preconditioner_setups_;
         prec_valid_ = preconditioner_.Setup(
             *x, sigma,
             options_.preconditioner_curvature * hessian_.CurvatureScale());
+        x_prec_size_ = nv;
+        work_at_setup_ = cg_iterations_ + preconditioner_applies_;
       }
     }
     if (prec_valid_) {

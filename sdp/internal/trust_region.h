@@ -71,6 +71,16 @@ class TrustRegionSolver : public InnerSolver {
   double TruncatedPcg(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
                       Eigen::VectorXd* eta, Eigen::VectorXd* heta);
 
+  // The work since the last preconditioner set-up (Hessian-vector products
+  // and applications, at an estimate of the flops of one product) is at
+  // least that of the set-up (PenaltyPreconditioner::setup_flops): only
+  // then is a refresh due after preconditioner_refresh steps, and only then
+  // is it formed anew in a new solve. On the IK relaxations a set-up costs
+  // a few products (always amortized: unchanged behaviour); on theta2 the
+  // dense factorisation of m = 497 costs ~600 (it was 30% of the solve with
+  // a set-up every 3 steps and every solve).
+  bool Amortized() const;
+
   const Model& model_;
   TrustRegionOptions options_;
   AugmentedLagrangianHessian hessian_;
@@ -84,6 +94,9 @@ class TrustRegionSolver : public InnerSolver {
   bool prec_wanted_ = false;
   int prec_age_ = 0;  // accepted steps since the preconditioner was formed
   double prec_sigma_ = 0.0;
+  // Ranks (num_vars) and work (products + applications) at the last set-up.
+  int x_prec_size_ = -1;
+  long work_at_setup_ = 0;
   // Stall test state (Minimize).
   double window_start_ = 0.0, window_best_ = 0.0, window_f_ = 0.0;
   double f_start_ = 0.0;
