@@ -28,6 +28,7 @@
 #include "sdp/eigensolver.h"
 #include "sdp/internal/certificate.h"
 #include "sdp/internal/clock.h"
+#include "sdp/internal/dual_correction.h"
 #include "sdp/internal/format.h"
 #include "sdp/internal/gradient_polish.h"
 #include "sdp/internal/inner_solver.h"
@@ -90,6 +91,16 @@ constexpr int kMaxInPlaceEscapes = 10;
 // climbed to rank 17-18 for nothing; the IK Gram factors at their true
 // saddles: >= 0.2 (the full-rank 4 x 4 cut blocks are rank deficient).
 constexpr double kRankDeficientRatio = 1e-4;
+// Certificate polish (PolishCertificate): rounds of the dual correction,
+// the margin it lifts negative eigenvalues to (times |lambda_min|), and the
+// Gauss-Newton steps of the feasibility restoration.
+constexpr int kDualCorrectionRounds = 3;
+constexpr double kDualCorrectionMargin = 0.01;
+constexpr int kRestoreSteps = 3;
+// ... tried only while lambda_min >= kPolishFactor * (-tol) (hinf1, hinf2:
+// -2.5 tol), at most kMaxFailedPolishes times per staircase level.
+constexpr double kPolishFactor = 10.0;
+constexpr int kMaxFailedPolishes = 2;
 
 // Initial rank of a block whose rows are all in identity groups of size
 // >= 2 (a Stiefel product, e.g. rotation synchronisation, SE-Sync): p + 2
@@ -190,6 +201,29 @@ class SolveRun {
   // the current rank: raising the rank is not needed.
   bool RankDeficient(int k) const;
 
+  // Certificate polish near a certificate (internal/dual_correction.h):
+  // up to kDualCorrectionRounds dual corrections at (x_, y_); then, if
+  // needed, the same at the feasibility-restored x_. True when one
+  // certifies (cert_, y_ and possibly x_ adopted); otherwise the state is
+  // unchanged except best_bound_.
+  bool PolishCertificate(double lmin_tol);
+  // At convergence: where the objective's first-order error |y^T h| is
+  // above 0.1 of the gap tolerance (a steep value function, hinf1:
+  // multipliers ~1e4, the ALM objective 2.032685 at infeasibility 1e-9,
+  // above the bound 2.032643), the feasibility-restored point is returned
+  // instead when the gap still holds there.
+  void RestoreIfSteep();
+  // |y^T (A(X) - b)| relative as the gap: the first-order error of the
+  // objective at an infeasible X.
+  double ObjectiveError() const;
+  bool CorrectedCertificate(double lmin_tol);
+  // The certificate at (x_, y) (ComputeCertificate); its bound, valid
+  // whatever y is (eq. 8a), updates best_bound_.
+  Certificate Certify(const Eigen::VectorXd& y,
+                      bool zero_group_multipliers = false);
+  // The best rigorous bound so far and cert_'s, whichever is tighter.
+  double BestBound() const { return std::max(best_bound_, cert_.dual_bound); }
+
   // Objective, residual A(X) - b and relative infeasibility at x_.
   void UpdatePrimal();
   double UserInfeasibility(const Eigen::VectorXd& residual) const;
@@ -253,8 +287,14 @@ class SolveRun {
   Eigen::VectorXd x_pre_kkt_, y_pre_kkt_;  // the ALM iterate before a polish
   int in_place_escapes_ = 0;
   int early_hits_ = 0;
+  int failed_polishes_ = 0;  // PolishCertificate failures at this level
 
   Certificate cert_;
+  // Tightest bound of every certificate formed (scaled, minimisation form):
+  // each is rigorous (weak duality), so the Summary reports the best one
+  // (hinf2: the dual-corrected multipliers give a finite bound at some
+  // outer iterations, the final ALM ones none).
+  double best_bound_ = -std::numeric_limits<double>::infinity();
   Eigen::VectorXd residual_;
   double primal_ = 0.0;
   double infeas_ = std::numeric_limits<double>::infinity();
@@ -630,6 +670,97 @@ bool SolveRun::TryKktPolish(bool trivially_certified, Eigen::VectorXd* y_alt) {
   return true;
 }
 
+Certificate SolveRun::Certify(const Eigen::VectorXd& y,
+                              bool zero_group_multipliers) {
+  Certificate c =
+      ComputeCertificate(model_, x_, y, eig_options_, zero_group_multipliers);
+  if (std::isfinite(c.dual_bound))
+    best_bound_ = std::max(best_bound_, c.dual_bound);
+  return c;
+}
+
+bool SolveRun::CorrectedCertificate(double lmin_tol) {
+  Eigen::VectorXd yc = y_, yn;
+  double lc = Certify(yc).MinEigenvalue();
+  for (int round = 0; round < kDualCorrectionRounds && lc < 0.0; ++round) {
+    if (!internal::CorrectDual(model_, x_, yc, kDualCorrectionMargin * -lc,
+                               &yn))
+      return false;
+    const Certificate cc = Certify(yn);
+    if (options_.verbosity >= 2)
+      LOG(INFO) << "  dual correction " << round << ": lambda_min "
+                << cc.MinEigenvalue() * model_.c_scale() << " dual "
+                << cc.dual_bound * model_.c_scale() * model_.sense() << " gap "
+                << RelativeGap(BestBound()) << " |dy| " << (yn - yc).norm();
+    // A round that lowers lambda_min ends the correction (the linearisation
+    // fails on a large cluster: hand_all_noisy_2, -6.7e-5 -> -4.8e-2).
+    if (!(cc.MinEigenvalue() > lc)) return false;
+    yc = yn;
+    lc = cc.MinEigenvalue();
+    if (lc >= lmin_tol && RelativeGap(BestBound()) <= options_.gap_tolerance) {
+      cert_ = cc;
+      y_ = yc;
+      return true;
+    }
+  }
+  return false;
+}
+
+void SolveRun::RestoreIfSteep() {
+  if (!(ObjectiveError() > 0.1 * options_.gap_tolerance)) return;
+  Eigen::VectorXd xr;
+  if (!internal::RestoreFeasibility(model_, x_, kRestoreSteps, &xr)) return;
+  const double infeas = infeas_;
+  x_.swap(xr);
+  UpdatePrimal();
+  const bool keep =
+      infeas_ < infeas && RelativeGap(BestBound()) <= options_.gap_tolerance;
+  if (options_.verbosity >= 2)
+    LOG(INFO) << "  restored at convergence: obj "
+              << primal_ * model_.c_scale() * model_.sense() << " infeas "
+              << infeas_ << (keep ? " kept" : " not kept");
+  if (keep) return;
+  x_.swap(xr);
+  UpdatePrimal();
+}
+
+double SolveRun::ObjectiveError() const {
+  return std::fabs(y_.dot(residual_)) /
+         (1.0 / model_.c_scale() + std::fabs(primal_) + std::fabs(BestBound()));
+}
+
+bool SolveRun::PolishCertificate(double lmin_tol) {
+  // The dual correction only where lambda_min fails: where it holds and the
+  // gap fails, the near-zero cluster of S is all it could move, and on the
+  // IK exports (body_all_noisy_2: lambda_min -4e-9, gap 2.8e-7) that made
+  // lambda_min worse (-2.4e-6 .. -11) at 15-30 ms per attempt.
+  if (cert_.MinEigenvalue() < lmin_tol && CorrectedCertificate(lmin_tol))
+    return true;
+  // The restoration only where the objective error |y^T h| explains a tenth
+  // of the gap.
+  if (!(ObjectiveError() > 0.1 * RelativeGap(BestBound()))) return false;
+  Eigen::VectorXd xr;
+  if (!internal::RestoreFeasibility(model_, x_, kRestoreSteps, &xr))
+    return false;
+  x_.swap(xr);
+  UpdatePrimal();
+  if (options_.verbosity >= 2)
+    LOG(INFO) << "  feasibility restored: obj "
+              << primal_ * model_.c_scale() * model_.sense() << " infeas "
+              << infeas_;
+  const Certificate cr = Certify(y_);
+  if (cr.MinEigenvalue() >= lmin_tol &&
+      RelativeGap(BestBound()) <= options_.gap_tolerance) {
+    cert_ = cr;
+    return true;
+  }
+  if (cr.MinEigenvalue() < lmin_tol && CorrectedCertificate(lmin_tol))
+    return true;
+  x_.swap(xr);  // keep the ALM iterate
+  UpdatePrimal();
+  return false;
+}
+
 // A rank too small for the SDP optimum shows as a clearly negative
 // lambda_min(S) (1e3 times the tolerance) long before the augmented
 // Lagrangian converges at that rank (which can take seconds on a noisy IK
@@ -642,7 +773,7 @@ bool SolveRun::EarlySaddle(int outer, bool kkt_converged,
       outer < kEarlyEscapeMinOuter || !(infeas_ <= kEarlyEscapeInfeasibility))
     return false;
   const Clock::time_point tc = Clock::now();
-  Certificate ce = ComputeCertificate(model_, x_, y_, eig_options_);
+  Certificate ce = Certify(y_);
   certificate_time_ += Seconds(tc, Clock::now());
   // Only blocks with a full-rank factor that can take a new column count:
   // a negative lambda_min(S_k) at a rank-deficient Y_k is no reason to
@@ -673,7 +804,7 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
                                 const Eigen::VectorXd& y_alt) {
   const double lmin_tol = -cert_tol_ / model_.c_scale();
   const Clock::time_point tc = Clock::now();
-  cert_ = ComputeCertificate(model_, x_, y_, eig_options_);
+  cert_ = Certify(y_);
   double lmin = cert_.MinEigenvalue();
   // Boundary multipliers only need y_j >= y_j* (IsBoundaryConstraint): at
   // c_j = 0 raising them keeps the point stationary and adds a PSD term to
@@ -684,7 +815,7 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
     Eigen::VectorXd y2 = y_;
     for (int j = 0; j < model_.num_alm(); ++j)
       if (model_.is_boundary(j)) y2(j) = std::max(4.0 * y2(j), 1.0);
-    Certificate c2 = ComputeCertificate(model_, x_, y2, eig_options_);
+    Certificate c2 = Certify(y2);
     const double l2 = c2.MinEigenvalue();
     if (!(l2 > lmin)) break;
     lmin = l2;
@@ -698,7 +829,7 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
   // certifies, so the ALM state is kept otherwise.
   if (kkt_converged && (lmin < lmin_tol || RelativeGap(cert_.dual_bound) >
                                                options_.gap_tolerance)) {
-    Certificate ca = ComputeCertificate(model_, x_, y_alt, eig_options_);
+    Certificate ca = Certify(y_alt);
     const double la = ca.MinEigenvalue();
     if (la >= lmin_tol &&
         RelativeGap(ca.dual_bound) <= options_.gap_tolerance) {
@@ -712,8 +843,7 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
                                                     options_.gap_tolerance);
        ++zero_lambda) {
     const Eigen::VectorXd y0 = Eigen::VectorXd::Zero(model_.num_alm());
-    Certificate c0 =
-        ComputeCertificate(model_, x_, y0, eig_options_, zero_lambda == 1);
+    Certificate c0 = Certify(y0, zero_lambda == 1);
     const double l0 = c0.MinEigenvalue();
     if (options_.verbosity >= 2)
       LOG(INFO) << "  certificate at y = 0"
@@ -728,16 +858,32 @@ Step SolveRun::CheckCertificate(double tol, bool inner_converged,
       zero_group_multipliers_ = zero_lambda == 1;
     }
   }
+  // Near a certificate, when neither the ALM nor the trivial multipliers
+  // certify: the dual correction and, if the gap still fails, the same at
+  // the feasibility-restored point (PolishCertificate).
+  // At most kMaxFailedPolishes failed attempts per level: each costs a few
+  // dense m x num_vars products (body_all_noisy: 15-30 ms, 6 files slower
+  // by 30-130 ms with a polish at every check, none of which certified).
+  if ((lmin < lmin_tol || RelativeGap(BestBound()) > options_.gap_tolerance) &&
+      lmin >= kPolishFactor * lmin_tol &&
+      failed_polishes_ < kMaxFailedPolishes) {
+    if (PolishCertificate(lmin_tol)) {
+      lmin = cert_.MinEigenvalue();
+    } else {
+      ++failed_polishes_;
+    }
+  }
   certificate_time_ += Seconds(tc, Clock::now());
   cert_current_ = true;
   const double d = cert_.dual_bound;
-  const double gap = RelativeGap(d);
+  const double gap = RelativeGap(BestBound());
   if (options_.verbosity >= 2) {
     LOG(INFO) << "  certificate: lambda_min " << lmin * model_.c_scale()
               << " dual " << d * model_.c_scale() * model_.sense() << " gap "
               << gap;
   }
   if (gap <= options_.gap_tolerance && lmin >= lmin_tol) {
+    RestoreIfSteep();
     termination_ = TerminationType::kConvergence;
     message_ =
         "certificate holds: lambda_min(S) >= -tol and gap within tolerance";
@@ -897,6 +1043,7 @@ bool SolveRun::EscapeSaddle() {
   trust_region_.ResetRadius();
   kkt_next_try_ = options_.kkt_newton_infeasibility;
   early_hits_ = 0;
+  failed_polishes_ = 0;
   return true;
 }
 
@@ -908,7 +1055,7 @@ void SolveRun::FinalCertificate() {
                          termination_ == TerminationType::kUserFailure;
   if (user_stop ? cert_current_ : !cert_.lambda_min.empty()) return;
   const Clock::time_point tc = Clock::now();
-  cert_ = ComputeCertificate(model_, x_, y_, eig_options_);
+  cert_ = Certify(y_);
   certificate_time_ += Seconds(tc, Clock::now());
   UpdatePrimal();
 }
@@ -918,9 +1065,9 @@ void SolveRun::FillSummary() {
   summary_->termination_type = termination_;
   summary_->message = message_;
   summary_->primal_objective = primal_ * cs * sn;
-  summary_->dual_bound = cert_.dual_bound * cs * sn;
+  summary_->dual_bound = BestBound() * cs * sn;
   summary_->relative_gap =
-      std::isfinite(cert_.dual_bound)
+      std::isfinite(BestBound())
           ? std::fabs(summary_->primal_objective - summary_->dual_bound) /
                 (1.0 + std::fabs(summary_->primal_objective) +
                  std::fabs(summary_->dual_bound))

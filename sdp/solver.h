@@ -206,9 +206,10 @@ class Solver {
     Sense sense = Sense::kMinimize;
     // <C, X> in the problem's sense.
     double primal_objective = 0.0;
-    // Rigorous bound (lower for kMinimize, upper for kMaximize); +-infinity
-    // when no finite bound can be certified (a negative lambda_min and no
-    // trace bound implied by the constraints).
+    // Rigorous bound (lower for kMinimize, upper for kMaximize), the
+    // tightest of every certificate formed during the solve (each is valid
+    // by weak duality); +-infinity when no finite bound can be certified (a
+    // negative lambda_min and no trace bound implied by the constraints).
     double dual_bound = 0.0;
     // |primal_objective - dual_bound| / (1 + |primal| + |dual|).
     double relative_gap = 0.0;

@@ -59,6 +59,9 @@ DEFINE_double(boundary_multiplier, -1.0,
 DEFINE_double(initial_penalty, 0.0,
               "Solver::Options::initial_penalty (0: automatic).");
 DEFINE_double(penalty_growth, 4.0, "Solver::Options::penalty_growth.");
+DEFINE_double(gap_tolerance, 1e-8,
+              "Solver::Options::gap_tolerance (sdplib_test uses 1e-5 on "
+              "hinf*).");
 
 namespace {
 
@@ -112,6 +115,7 @@ sdp::Solver::Options BenchOptions() {
   options.initial_rank = FLAGS_initial_rank;
   options.initial_penalty = FLAGS_initial_penalty;
   options.penalty_growth = FLAGS_penalty_growth;
+  options.gap_tolerance = FLAGS_gap_tolerance;
   if (FLAGS_boundary_multiplier >= 0.0)
     options.boundary_multiplier = FLAGS_boundary_multiplier;
   if (FLAGS_inner_solver == "trust_region") {

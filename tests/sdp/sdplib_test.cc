@@ -92,6 +92,17 @@ double CsdpTolerance(const std::string& name) {
   return 1e-6;
 }
 
+// Relative gap the solver must certify. hinf* have an unattained dual: the
+// multipliers grow without bound as the gap closes (ours ~8e3 at a gap of
+// 6e-6, SDPA's ~4e4), so no finite certificate reaches 1e-8, and csdp
+// itself stops at a real relative gap of -8.2e-6 (hinf1) and -5.1e-6
+// (hinf2, "partial success"). 1e-5 is that level; the rigorous bound and
+// the objective are still checked against the table and csdp below.
+double GapTolerance(const std::string& name) {
+  if (name.rfind("hinf", 0) == 0) return 1e-5;
+  return Solver::Options().gap_tolerance;
+}
+
 bool RunCsdp(const std::string& file, double* objective) {
   const std::string cmd = "csdp '" + file + "' 2>/dev/null";
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
@@ -117,10 +128,7 @@ bool HaveCsdp() { return std::system("command -v csdp > /dev/null 2>&1") == 0; }
 // reason printed, so CI stays green on what works; set
 // CERES_IK_RUN_KNOWN_FAILING=1 to run them anyway.
 const std::map<std::string, std::string>& KnownFailing() {
-  static const std::map<std::string, std::string> known = {
-      {"hinf1", "augmented Lagrangian stalls at 3.5e-5"},
-      {"hinf2", "augmented Lagrangian stalls at 2.1e-4"},
-  };
+  static const std::map<std::string, std::string> known = {};
   return known;
 }
 
@@ -154,6 +162,7 @@ TEST_P(Sdplib, MatchesTableAndCsdp) {
   // other jobs on the cores (arch0 hit 15 s under ctest -j2 and a loaded
   // machine).
   options.max_time_seconds = 30.0;
+  options.gap_tolerance = GapTolerance(name);
   Solution solution;
   Solver::Summary summary;
   Solver::Solve(options, problem, &solution, &summary);
