@@ -4,7 +4,10 @@
 #include "ceres_ik/sdp_ik_problem.h"
 
 #include <cmath>
+#include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/local_ik.h"
@@ -29,6 +32,23 @@ Observations Synthetic(const Skeleton& skeleton, uint64_t seed, ObservedSet set,
   *truth = RandomPose(skeleton, RandomPoseOptions(), &random);
   return SyntheticObservations(
       skeleton, *truth, SelectObservedJoints(skeleton, set), noise_mm, &random);
+}
+
+// Hand, every joint observed, 10 mm noise: no pose fits exactly and the
+// relaxation is nearly tight (d close to f).
+Observations NoisyAllJointHand(const Skeleton& skeleton) {
+  Pose truth;
+  return Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
+}
+
+// Only the roundings of the SDP iterates are refined (no fallback starts, no
+// redraws at the early stops), so their counts can be checked.
+SdpIkProblem::Options RoundingsOnlyOptions() {
+  SdpIkProblem::Options options;
+  options.sdp.max_time_seconds = 5.0;
+  options.fallback_random_starts = 0;
+  options.early_stop_redraws = 0;
+  return options;
 }
 
 TEST(SdpIkProblem, NoiseFreeHandIsFittedExactlyWithinTheLimits) {
@@ -125,13 +145,8 @@ TEST(SdpIkProblem, EarlyStopCertifiesExactFitsBeforeTheSdpConverges) {
 // the SDP runs to its own end.
 TEST(SdpIkProblem, NoEarlyStopWithoutAnExactFit) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
-  Pose truth;
-  const Observations observations =
-      Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
-  SdpIkProblem::Options options;
-  options.sdp.max_time_seconds = 5.0;
-  options.fallback_random_starts = 0;
-  options.early_stop_redraws = 0;  // Count the roundings only.
+  const Observations observations = NoisyAllJointHand(skeleton);
+  SdpIkProblem::Options options = RoundingsOnlyOptions();
   SdpIkProblem sdp_ik(&skeleton, options);
   SdpIkProblem::Summary summary;
   Pose pose;
@@ -156,13 +171,8 @@ TEST(SdpIkProblem, NoEarlyStopWithoutAnExactFit) {
 // roundings (no f before it to repeat), the later ones only one each.
 TEST(SdpIkProblem, MoreEarlyStopCandidatesOnlyWhileTheFitChanges) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
-  Pose truth;
-  const Observations observations =
-      Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
-  SdpIkProblem::Options options;
-  options.sdp.max_time_seconds = 5.0;
-  options.fallback_random_starts = 0;
-  options.early_stop_redraws = 0;  // Count the roundings only.
+  const Observations observations = NoisyAllJointHand(skeleton);
+  SdpIkProblem::Options options = RoundingsOnlyOptions();
   options.early_stop_candidates = 3;
   SdpIkProblem sdp_ik(&skeleton, options);
   SdpIkProblem::Summary summary;
@@ -189,9 +199,7 @@ TEST(SdpIkProblem, MoreEarlyStopCandidatesOnlyWhileTheFitChanges) {
 // did not improve f, and ends at the f all 60 starts reach.
 TEST(SdpIkProblem, FallbackStopsWhenStartsStopImprovingANearlyTightFit) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
-  Pose truth;
-  const Observations observations =
-      Synthetic(skeleton, 1, ObservedSet::kAll, 10.0, &truth);
+  const Observations observations = NoisyAllJointHand(skeleton);
   SdpIkProblem::Options options;
   options.sdp.max_time_seconds = 5.0;
   options.fallback_patience = 1000;
@@ -265,38 +273,34 @@ TEST(SdpIkProblem, InvalidInputFailsWithAReason) {
   EXPECT_EQ(summary.status, SdpIkProblem::Status::kFailure);
   EXPECT_NE(summary.message.find("empty"), std::string::npos)
       << summary.message;
-  SdpIkProblem::Options bad;
-  bad.max_refinement_iterations = 0;
-  SdpIkProblem bad_problem(&skeleton, bad);
   Observations one;
   one.joints = {{0, Eigen::Vector3d::Zero(), 1.0}};
-  EXPECT_FALSE(bad_problem.Solve(one, &pose, &summary));
-  EXPECT_NE(summary.message.find("max_refinement_iterations"),
-            std::string::npos);
-  for (int which = 0; which < 2; ++which) {
+  // Each invalid option is named in the message.
+  const std::vector<
+      std::pair<std::string, std::function<void(SdpIkProblem::Options*)>>>
+      invalid = {
+          {"max_refinement_iterations",
+           [](SdpIkProblem::Options* o) { o->max_refinement_iterations = 0; }},
+          {"early_stop_candidates",
+           [](SdpIkProblem::Options* o) { o->early_stop_candidates = 0; }},
+          {"fallback_patience",
+           [](SdpIkProblem::Options* o) { o->fallback_patience = 0; }},
+          {"early_stop_redraw_relative",
+           [](SdpIkProblem::Options* o) {
+             o->early_stop_redraw_relative = std::nan("");
+           }},
+          {"early_stop_iterations",
+           [](SdpIkProblem::Options* o) {
+             o->early_stop_iterations = {16, 4};
+           }},
+      };
+  for (const auto& [name, make_invalid] : invalid) {
     SdpIkProblem::Options options;
-    (which == 0 ? options.early_stop_candidates : options.fallback_patience) =
-        0;
+    make_invalid(&options);
     SdpIkProblem problem(&skeleton, options);
-    EXPECT_FALSE(problem.Solve(one, &pose, &summary));
-    EXPECT_NE(summary.message.find(which == 0 ? "early_stop_candidates"
-                                              : "fallback_patience"),
-              std::string::npos)
-        << summary.message;
+    EXPECT_FALSE(problem.Solve(one, &pose, &summary)) << name;
+    EXPECT_NE(summary.message.find(name), std::string::npos) << summary.message;
   }
-  SdpIkProblem::Options nan_redraw;
-  nan_redraw.early_stop_redraw_relative = std::nan("");
-  SdpIkProblem nan_redraw_problem(&skeleton, nan_redraw);
-  EXPECT_FALSE(nan_redraw_problem.Solve(one, &pose, &summary));
-  EXPECT_NE(summary.message.find("early_stop_redraw_relative"),
-            std::string::npos)
-      << summary.message;
-  SdpIkProblem::Options unordered;
-  unordered.early_stop_iterations = {16, 4};
-  SdpIkProblem unordered_problem(&skeleton, unordered);
-  EXPECT_FALSE(unordered_problem.Solve(one, &pose, &summary));
-  EXPECT_NE(summary.message.find("early_stop_iterations"), std::string::npos)
-      << summary.message;
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -736,31 +737,31 @@ TEST(Solver, ContinuingCallbacksDoNotChangeTheSolve) {
 }
 
 TEST(Solver, InvalidTrustRegionOptions) {
+  // Each invalid option is named in the error.
+  const std::vector<
+      std::pair<std::string, std::function<void(Solver::Options*)>>>
+      invalid = {
+          {"preconditioner_curvature",
+           [](Solver::Options* o) { o->preconditioner_curvature = 0.0; }},
+          {"preconditioner_refresh",
+           [](Solver::Options* o) { o->preconditioner_refresh = 0; }},
+          {"preconditioner_min_cg_iterations",
+           [](Solver::Options* o) {
+             o->preconditioner_min_cg_iterations = -1;
+           }},
+          {"stall_fraction",
+           [](Solver::Options* o) { o->stall_fraction = 1.0; }},
+          {"cg_relative_tolerance",
+           [](Solver::Options* o) { o->cg_relative_tolerance = -0.1; }},
+          {"stall_window", [](Solver::Options* o) { o->stall_window = -1; }},
+      };
   std::string error;
-  Solver::Options options;
-  options.preconditioner_curvature = 0.0;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_NE(error.find("preconditioner_curvature"), std::string::npos);
-  options = Solver::Options();
-  options.preconditioner_refresh = 0;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_NE(error.find("preconditioner_refresh"), std::string::npos);
-  options = Solver::Options();
-  options.preconditioner_min_cg_iterations = -1;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_NE(error.find("preconditioner_min_cg_iterations"), std::string::npos);
-  options = Solver::Options();
-  options.stall_fraction = 1.0;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_NE(error.find("stall_fraction"), std::string::npos);
-  options = Solver::Options();
-  options.cg_relative_tolerance = -0.1;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_NE(error.find("cg_relative_tolerance"), std::string::npos);
-  options = Solver::Options();
-  options.stall_window = -1;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_NE(error.find("stall_window"), std::string::npos);
+  for (const auto& [name, make_invalid] : invalid) {
+    Solver::Options options;
+    make_invalid(&options);
+    EXPECT_FALSE(options.IsValid(&error)) << name;
+    EXPECT_NE(error.find(name), std::string::npos) << error;
+  }
   EXPECT_TRUE(Solver::Options().IsValid(&error));
 }
 
