@@ -235,12 +235,24 @@ class Refiner {
            fraction * options_.gap_tolerance_relative * (scale2_ + f);
   }
 
+  bool ConvergedInsideLimits(const Pose& pose,
+                             const LocalIkSolver::Summary& local) const {
+    return local.starts.size() == 1 &&
+           local.starts[0].termination_type == ceres::CONVERGENCE &&
+           MaxLimitViolation(skeleton_, pose) == 0.0;
+  }
+
   Pose PenaltyPath(Pose pose) const {
     LocalIkSolver::Summary local_summary;
     LocalIkSolver::Options soft = soft_;
     for (int step = 0; step < 3; ++step) {
       LocalIkSolver::Solve(soft, skeleton_, observations_, &pose,
                            &local_summary);
+      // Converged inside the limits: the penalty is zero near the pose, so
+      // neither a stiffer penalty nor the bounded polish changes the
+      // objective there; each would end after one Ceres iteration (the
+      // three extra solves were half of SDP-IK's time on noise-free hands).
+      if (ConvergedInsideLimits(pose, local_summary)) return pose;
       soft.limit_weight *= 100.0;
     }
     WrapPoseIntoLimits(skeleton_, &pose);
