@@ -69,6 +69,10 @@ SdpIkProblem::Options::Options() {
   // then cost more than they save (noise-free poses: hand SDP stage 1.6 ->
   // 0.5 ms, body 2.5 -> 1.1 ms; docs/sdp_ik.md Sec. 3.1).
   sdp.preconditioner_min_cg_iterations = 25;
+  // SDP-IK's early stops are exact fits, certified by f >= 0; the SDP's own
+  // certificate there (a dense eigensolver) was 15% of a noise-free hand
+  // solve and its bound, after 4-16 inner iterations, far below 0.
+  sdp.certify_after_callback_stop = false;
 }
 
 bool SdpIkProblem::Options::IsValid(std::string* error) const {

@@ -128,22 +128,30 @@ int Problem::NumStructuralConstraints() const {
 }
 
 namespace {
-bool CheckTriplet(const Problem& p, const Triplet& t, const std::string& where,
+// The message is built only for a bad entry: Validate runs on every solve,
+// and a string per entry was 8% of a noise-free SDP-IK hand solve.
+template <typename Where>
+bool CheckTriplet(const Problem& p, const Triplet& t, const Where& where,
                   std::string* error) {
-  std::ostringstream os;
-  if (t.block < 0 || t.block >= p.num_blocks()) {
-    os << where << ": block " << t.block << " out of range [0, "
-       << p.num_blocks() << ")";
-  } else if (t.row < 0 || t.col < t.row || t.col >= p.block_size(t.block)) {
-    os << where << ": entry (" << t.row << ", " << t.col << ") outside block "
-       << t.block << " of size " << p.block_size(t.block);
-  } else if (p.block_type(t.block) == BlockType::kDiagonal && t.row != t.col) {
-    os << where << ": off-diagonal entry (" << t.row << ", " << t.col
-       << ") in diagonal block " << t.block;
-  } else if (!std::isfinite(t.value)) {
-    os << where << ": non-finite value";
-  } else {
+  const bool block_ok = t.block >= 0 && t.block < p.num_blocks();
+  if (block_ok && t.row >= 0 && t.col >= t.row &&
+      t.col < p.block_size(t.block) &&
+      (p.block_type(t.block) != BlockType::kDiagonal || t.row == t.col) &&
+      std::isfinite(t.value)) {
     return true;
+  }
+  std::ostringstream os;
+  os << where() << ": ";
+  if (!block_ok) {
+    os << "block " << t.block << " out of range [0, " << p.num_blocks() << ")";
+  } else if (t.row < 0 || t.col < t.row || t.col >= p.block_size(t.block)) {
+    os << "entry (" << t.row << ", " << t.col << ") outside block " << t.block
+       << " of size " << p.block_size(t.block);
+  } else if (p.block_type(t.block) == BlockType::kDiagonal && t.row != t.col) {
+    os << "off-diagonal entry (" << t.row << ", " << t.col
+       << ") in diagonal block " << t.block;
+  } else {
+    os << "non-finite value";
   }
   *error = os.str();
   return false;
@@ -157,8 +165,8 @@ bool Problem::Validate(std::string* error) const {
     return false;
   }
   for (size_t e = 0; e < objective_.size(); ++e) {
-    if (!CheckTriplet(*this, objective_[e],
-                      "objective entry " + std::to_string(e), error)) {
+    const auto where = [e] { return "objective entry " + std::to_string(e); };
+    if (!CheckTriplet(*this, objective_[e], where, error)) {
       return false;
     }
   }
@@ -168,10 +176,11 @@ bool Problem::Validate(std::string* error) const {
       return false;
     }
     for (size_t e = 0; e < constraints_[i].size(); ++e) {
-      if (!CheckTriplet(
-              *this, constraints_[i][e],
-              "constraint " + std::to_string(i) + " entry " + std::to_string(e),
-              error)) {
+      const auto where = [i, e] {
+        return "constraint " + std::to_string(i) + " entry " +
+               std::to_string(e);
+      };
+      if (!CheckTriplet(*this, constraints_[i][e], where, error)) {
         return false;
       }
     }

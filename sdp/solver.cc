@@ -277,7 +277,10 @@ class SolveRun {
   double cert_tol_ = 0.0;      // certificate tolerance (times c_scale)
   double kkt_feas_tol_ = 0.0;  // ||h|| with user infeasibility <= 0.1 tol
   // C >= 0 on every block: the trivial dual (0, 0) bounds the optimum by 0.
-  bool c_is_psd_ = false;
+  // Formed on first use (a dense eigensolver per block: 9% of an SDP-IK
+  // hand solve that a callback stops after a few inner iterations).
+  bool CIsPsd();
+  int c_is_psd_ = -1;  // -1: not yet formed, else 0 / 1
 
   // ALM infeasibility below which the Newton-KKT polish is tried; lowered
   // 10x after each refused attempt, reset per staircase level.
@@ -491,15 +494,21 @@ void SolveRun::PrepareLoop() {
   inner_ = use_trust_region ? static_cast<InnerSolver*>(&trust_region_)
                             : static_cast<InnerSolver*>(&lbfgs_);
   cert_tol_ = options_.certificate_tolerance * (1.0 + model_.c_max());
-  c_is_psd_ = model_.num_alm() > 0;
-  if (c_is_psd_) {
+  grad_tol_level_ = options_.gradient_tolerance;
+}
+
+bool SolveRun::CIsPsd() {
+  if (c_is_psd_ >= 0) return c_is_psd_ == 1;
+  bool psd = model_.num_alm() > 0;
+  if (psd) {
     const Certificate c0 =
         ComputeCertificate(model_, x_, Eigen::VectorXd::Zero(model_.num_alm()),
                            eig_options_, true);
     for (double l : c0.lambda_min)
-      c_is_psd_ = c_is_psd_ && l >= -cert_tol_ / model_.c_scale();
+      psd = psd && l >= -cert_tol_ / model_.c_scale();
   }
-  grad_tol_level_ = options_.gradient_tolerance;
+  c_is_psd_ = psd ? 1 : 0;
+  return psd;
 }
 
 double SolveRun::UserInfeasibility(const Eigen::VectorXd& residual) const {
@@ -585,7 +594,7 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
   // on the large optimal face of an exact IK fit) rounded worse in the CMU
   // sequence test (0.09 mm instead of an exact fit).
   const bool trivially_certified =
-      c_is_psd_ && std::fabs(primal_) * model_.c_scale() <= kTrivialObjective;
+      std::fabs(primal_) * model_.c_scale() <= kTrivialObjective && CIsPsd();
   // The inner solver stopped short of tol without using its budget (at the
   // round-off floor of f) at a nearly feasible point: polish by the
   // gradient (PolishByGradient; same exception as above).
@@ -1054,6 +1063,10 @@ void SolveRun::FinalCertificate() {
   const bool user_stop = termination_ == TerminationType::kUserSuccess ||
                          termination_ == TerminationType::kUserFailure;
   if (user_stop ? cert_current_ : !cert_.lambda_min.empty()) return;
+  if (user_stop && !options_.certify_after_callback_stop) {
+    cert_.lambda_min.clear();  // Not the returned point's: not reported.
+    return;
+  }
   const Clock::time_point tc = Clock::now();
   cert_ = Certify(y_);
   certificate_time_ += Seconds(tc, Clock::now());

@@ -184,6 +184,13 @@ class Solver {
     // Also call them after every N-th inner iteration (counted over the
     // solve); 0 = only after outer iterations.
     int callback_inner_interval = 0;
+    // Form the certificate and bound at the point where a callback stopped
+    // the solve. false: skip it (Summary::min_eigenvalues then stays empty
+    // and dual_bound is the best bound formed before the stop, or -+inf),
+    // for callers that certify by other means, e.g. an exact fit of a sum of
+    // squares certified by 0 (SDP-IK: the dense eigensolver of that
+    // certificate was 15% of a noise-free hand solve).
+    bool certify_after_callback_stop = true;
 
     bool IsValid(std::string* error) const;
   };

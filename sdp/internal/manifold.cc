@@ -72,6 +72,28 @@ void LinearNormal(const Block& b, const ConstFactor& Yk, const ConstFactor& Vk,
   }
 }
 
+namespace {
+
+// Polar factor of an identity group's rows: sqrt(t) (Y Y^T)^{-1/2} Y.
+// Fixed-size for the IK's 2- and 3-row groups (rotations, hinge columns):
+// the heap-allocated eigensolver was 5% of a noise-free SDP-IK hand solve.
+template <int N, typename Rows>
+void PolarRows(const Group& g, Rows YI) {
+  using Square = Eigen::Matrix<double, N, N>;
+  const Square G = YI * YI.transpose();
+  const Eigen::SelfAdjointEigenSolver<Square> es(G);
+  Eigen::Matrix<double, N, 1> ev = es.eigenvalues();
+  const double floor = 1e-14 * std::max(1.0, ev.maxCoeff());
+  for (int i = 0; i < ev.size(); ++i)
+    ev(i) = 1.0 / std::sqrt(std::max(ev(i), floor));
+  const Square W = std::sqrt(g.scale) * es.eigenvectors() * ev.asDiagonal() *
+                   es.eigenvectors().transpose();
+  const Eigen::MatrixXd Z = W * YI;
+  YI = Z;
+}
+
+}  // namespace
+
 void RetractBlock(const Block& b, Factor Yk) {
   if (b.lin.size() > 0) {
     // Alternating projections onto a^T Y = 0 and the spheres (a few
@@ -104,19 +126,12 @@ void RetractBlock(const Block& b, Factor Yk) {
         Yk.row(g.start).setZero();
         Yk(g.start, 0) = std::sqrt(g.scale);
       }
+    } else if (g.size == 2) {
+      PolarRows<2>(g, Yk.middleRows(g.start, 2));
+    } else if (g.size == 3) {
+      PolarRows<3>(g, Yk.middleRows(g.start, 3));
     } else {
-      auto YI = Yk.middleRows(g.start, g.size);
-      // Polar factor: sqrt(t) (Y Y^T)^{-1/2} Y.
-      const Eigen::MatrixXd G = YI * YI.transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(G);
-      Eigen::VectorXd ev = es.eigenvalues();
-      const double floor = 1e-14 * std::max(1.0, ev.maxCoeff());
-      for (int i = 0; i < ev.size(); ++i)
-        ev(i) = 1.0 / std::sqrt(std::max(ev(i), floor));
-      const Eigen::MatrixXd W =
-          es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
-      const Eigen::MatrixXd Z = std::sqrt(g.scale) * W * YI;
-      YI = Z;
+      PolarRows<Eigen::Dynamic>(g, Yk.middleRows(g.start, g.size));
     }
   }
 }

@@ -669,6 +669,30 @@ TEST(Solver, CallbackStopsAtTheThirdOuterStepWithAValidBound) {
   EXPECT_LE(sum.dual_bound, cf.optimum + kBoundRoundOff);
 }
 
+TEST(Solver, NoCertificateAfterACallbackStopWhenNotWanted) {
+  const ClosedFormProblem cf = PlanarGramProblem();
+  for (bool certify : {true, false}) {
+    SCOPED_TRACE(certify ? "certify" : "skip");
+    RecordingCallback callback(/*count_outer=*/false, 2,
+                               CallbackReturnType::kTerminateSuccessfully);
+    Solver::Options options = SlowOptions();
+    options.callbacks.push_back(&callback);
+    options.callback_inner_interval = 1;
+    options.certify_after_callback_stop = certify;
+    Solution s;
+    Solver::Summary sum;
+    Solver::Solve(options, cf.problem, &s, &sum);
+    EXPECT_EQ(sum.termination_type, TerminationType::kUserSuccess);
+    EXPECT_EQ(sum.inner_iterations, 2);
+    EXPECT_EQ(s.factors[0], callback.last.factors[0]);
+    // Either way the bound stays rigorous; only the certificate at the
+    // stopped point (lambda_min per block) is skipped.
+    EXPECT_LE(sum.dual_bound, cf.optimum + kBoundRoundOff);
+    EXPECT_EQ(sum.min_eigenvalues.size(), certify ? 1u : 0u)
+        << sum.FullReport();
+  }
+}
+
 TEST(Solver, CallbackAbortGivesUserFailure) {
   const ClosedFormProblem cf = PlanarGramProblem();
   RecordingCallback callback(/*count_outer=*/true, 1,
