@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 #include "ceres_ik/forward_kinematics.h"
@@ -351,7 +352,11 @@ void SdpIkProblem::SolveSdp(const std::vector<int>& early_stop_iterations,
   EarlyStopCallback callback(early_stop_iterations, checkpoint);
   if (!early_stop_iterations.empty()) {
     sdp_options.callbacks.push_back(&callback);
-    sdp_options.callback_inner_interval = 1;
+    // Called only where a check can fall (each call copies the factors):
+    // every gcd of the check iterations.
+    int interval = 0;
+    for (int it : early_stop_iterations) interval = std::gcd(interval, it);
+    sdp_options.callback_inner_interval = std::max(1, interval);
   }
   const Clock::time_point start = Clock::now();
   sdp::Solver::Solve(sdp_options, relaxation_.problem(), solution,
