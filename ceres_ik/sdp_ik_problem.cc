@@ -240,11 +240,14 @@ class Refiner {
            fraction * options_.gap_tolerance_relative * (scale2_ + f);
   }
 
+  // Inside up to round-off: exact fits of the body ended up to 3e-10 rad
+  // outside a limit, which cost them the three further solves.
   bool ConvergedInsideLimits(const Pose& pose,
                              const LocalIkSolver::Summary& local) const {
+    constexpr double kRoundOffRad = 1e-9;
     return local.starts.size() == 1 &&
            local.starts[0].termination_type == ceres::CONVERGENCE &&
-           MaxLimitViolation(skeleton_, pose) == 0.0;
+           MaxLimitViolation(skeleton_, pose) <= kRoundOffRad;
   }
 
   Pose PenaltyPath(Pose pose) const {
@@ -257,7 +260,10 @@ class Refiner {
       // neither a stiffer penalty nor the bounded polish changes the
       // objective there; each would end after one Ceres iteration (the
       // three extra solves were half of SDP-IK's time on noise-free hands).
-      if (ConvergedInsideLimits(pose, local_summary)) return pose;
+      if (ConvergedInsideLimits(pose, local_summary)) {
+        WrapPoseIntoLimits(skeleton_, &pose);  // Round-off outside.
+        return pose;
+      }
       soft.limit_weight *= 100.0;
     }
     WrapPoseIntoLimits(skeleton_, &pose);
