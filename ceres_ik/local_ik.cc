@@ -26,14 +26,26 @@ constexpr internal::EnumName<LocalMethod> kMethodNames[] = {
     {LocalMethod::kBfgs, "bfgs"},
 };
 
-ceres::Solver::Options CeresOptions(const LocalIkSolver::Options& options) {
+// Parameters (root 6 + DOFs) from which sparse normal equations pay: the
+// limbs of a tree decouple in J^T J. Measured, ik_bench noise-free, 50
+// poses: body (39) SDP-IK median 13.0 -> 10.2 ms (all observed), 4.2 -> 3.6
+// ms (end effectors), one local start 1.46 -> 1.27 ms; hand (26) 0.59 ->
+// 0.63 ms, so it stays dense.
+constexpr int kSparseNormalEquationsFrom = 32;
+
+ceres::Solver::Options CeresOptions(const LocalIkSolver::Options& options,
+                                    const Skeleton& skeleton) {
   ceres::Solver::Options ceres_options;
   internal::SetCeresSettings(options, &ceres_options);
   ceres_options.logging_type = ceres::SILENT;
   ceres_options.minimizer_progress_to_stdout = false;
   ceres_options.num_threads = 1;
-  // A few dozen columns: dense normal equations are the cheapest.
   ceres_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  if (skeleton.num_dofs() + 6 >= kSparseNormalEquationsFrom &&
+      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
+    ceres_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    ceres_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  }
   switch (options.method) {
     case LocalMethod::kLevenbergMarquardt:
       ceres_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -196,8 +208,8 @@ void LocalIkSolver::Solve(const Options& options, const Skeleton& skeleton,
   ceres::Problem problem;
   AddIkProblem(skeleton, observations, problem_options, pose, &problem);
   StartReport report;
-  RunOneStart(CeresOptions(options), skeleton, observations, &problem, pose,
-              &report, &summary->message);
+  RunOneStart(CeresOptions(options, skeleton), skeleton, observations, &problem,
+              pose, &report, &summary->message);
   summary->starts.push_back(report);
   summary->num_starts = 1;
   summary->best_start = 0;
@@ -223,7 +235,7 @@ void LocalIkSolver::SolveFromRandomStarts(const Options& options,
   problem_options.hard_limits = options.hard_limits;
   ceres::Problem problem;
   AddIkProblem(skeleton, observations, problem_options, &scratch, &problem);
-  const ceres::Solver::Options ceres_options = CeresOptions(options);
+  const ceres::Solver::Options ceres_options = CeresOptions(options, skeleton);
   Random random(options.seed);
   double best_cost = std::numeric_limits<double>::infinity();
   std::string message;
