@@ -593,6 +593,18 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     summary->refinement_ms += MillisecondsSince(stage);
     certify();
   }
+  // The next solve's warm start: the SDP's own solution, unless none of its
+  // roundings led to the pose and a fallback start did. That solution
+  // (converged on a high-rank face, or stopped by the limit) then rounds
+  // badly for the next frame too: per-frame SDP-IK on CMU 02_01 stayed so
+  // for 25 frames in a row (each SDP to convergence or its limit, ~0.8 s,
+  // then a fallback). The next solve starts cold instead.
+  if (summary->best_candidate >= 0 &&
+      summary->candidates[summary->best_candidate].method ==
+          RoundingMethod::kRandomStart &&
+      summary->candidates[summary->best_candidate].sdp_iterations < 0) {
+    warm_start_ = sdp::Solution();
+  }
   *pose = best;
   if (summary->certified) {
     summary->status = Status::kCertifiedGlobalOptimum;

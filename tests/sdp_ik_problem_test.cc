@@ -233,6 +233,40 @@ struct AnglePrior {
   double target;
 };
 
+// A solve whose pose came from a fallback start leaves no warm start: that
+// SDP solution's roundings failed, and the next frame's would too (CMU
+// 02_01: 25 frames in a row). Otherwise the next solve is warm-started.
+TEST(SdpIkProblem, NextSolveStartsColdAfterAFallbackFoundThePose) {
+  const Skeleton skeleton = LoadProjectSkeleton("body.json");
+  SdpIkProblem::Options options = DeterministicOptions();
+  // Two SDP iterations and no early stops: the roundings often miss the
+  // exact fit on the body, so both cases occur within a few poses.
+  options.early_stop_iterations.clear();
+  options.sdp.max_iterations = 2;
+  int from_fallback = 0, from_rounding = 0;
+  for (uint64_t seed = 1;
+       seed <= 20 && (from_fallback == 0 || from_rounding == 0); ++seed) {
+    Pose truth;
+    const Observations observations =
+        Synthetic(skeleton, seed, ObservedSet::kAll, 0.0, &truth);
+    SdpIkProblem sdp_ik(&skeleton, options);
+    SdpIkProblem::Summary first, second;
+    Pose pose;
+    ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &first));
+    ASSERT_GE(first.best_candidate, 0);
+    const SdpIkProblem::Candidate& best =
+        first.candidates[first.best_candidate];
+    const bool fallback =
+        best.method == RoundingMethod::kRandomStart && best.sdp_iterations < 0;
+    (fallback ? from_fallback : from_rounding)++;
+    ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &second));
+    EXPECT_EQ(second.sdp_warm_started, !fallback) << "seed " << seed << "\n"
+                                                  << first.FullReport();
+  }
+  EXPECT_GT(from_fallback, 0);
+  EXPECT_GT(from_rounding, 0);
+}
+
 TEST(SdpIkProblem, AddToProblemLetsUsersAddTheirOwnResiduals) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
   Pose truth;
