@@ -28,6 +28,7 @@
 #include "sdp/eigensolver.h"
 #include "sdp/internal/certificate.h"
 #include "sdp/internal/clock.h"
+#include "sdp/internal/constrained_manifold.h"
 #include "sdp/internal/dual_correction.h"
 #include "sdp/internal/format.h"
 #include "sdp/internal/gradient_polish.h"
@@ -154,7 +155,8 @@ class SolveRun {
         t0_(Clock::now()),
         lbfgs_(model_, options.lbfgs_memory),
         trust_region_(model_, TrustRegionSettings(options)),
-        kkt_(model_, options.verbosity) {}
+        kkt_(model_, options.verbosity),
+        constrained_(model_) {}
 
   void Run();
 
@@ -175,6 +177,14 @@ class SolveRun {
   Step RunLevel();
   Step OuterIteration(int outer, double* prev_infeas,
                       Solver::LevelSummary* level);
+  // The same with every constraint on the manifold (Sec. 3.4): a trust
+  // region on {Y : A(Y Y^T) = b} to the level's tolerance, its
+  // least-squares multipliers, the certificate. Falls back to the
+  // augmented Lagrangian (manifold_ = false) when LICQ fails.
+  Step ManifoldIteration(int budget, Solver::LevelSummary* level);
+  // Whether the solve starts on the manifold path (Options::
+  // constraint_method, the structure and the automatic rule).
+  bool UseManifold() const;
   // Newton-KKT polish (docs/sdp_solver.md Sec. 3.2) at the current ALM
   // iterate when it is close enough; true when it converged (and was
   // adopted), with *y_alt the least-squares multipliers.
@@ -265,6 +275,8 @@ class SolveRun {
   LbfgsSolver lbfgs_;
   TrustRegionSolver trust_region_;
   KktNewtonSolver kkt_;
+  internal::ConstrainedManifoldSolver constrained_;
+  bool manifold_ = false;  // the constraints are on the manifold now
   InnerSolver* inner_ = nullptr;
   MinEigenOptions eig_options_;
 
@@ -500,6 +512,8 @@ void SolveRun::PrepareLoop() {
       c_is_psd_ = c_is_psd_ && l >= -cert_tol_ / model_.c_scale();
   }
   grad_tol_level_ = options_.gradient_tolerance;
+  manifold_ = UseManifold();
+  summary_->constraints_on_manifold = manifold_;
 }
 
 double SolveRun::UserInfeasibility(const Eigen::VectorXd& residual) const {
@@ -552,6 +566,12 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
     message_ = budget <= 0 ? "iteration limit reached" : "time limit reached";
     done_ = true;
     return Step::kStop;
+  }
+  if (manifold_) {
+    const Step step = ManifoldIteration(budget, level);
+    if (manifold_ || step != Step::kContinue) return step;
+    // LICQ failed: this outer iteration continues with the augmented
+    // Lagrangian from the last point on the manifold.
   }
   const double tol = model_.num_alm() == 0
                          ? grad_tol_level_
@@ -626,6 +646,43 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
   *prev_infeas = infeas_;
   inner_tol_ = std::max(grad_tol_level_, std::min(inner_tol_, 0.1 * infeas_));
   return Step::kContinue;
+}
+
+bool SolveRun::UseManifold() const {
+  if (options_.constraint_method == ConstraintMethod::kAugmentedLagrangian ||
+      !internal::ConstraintProjector::Applicable(model_))
+    return false;
+  if (options_.constraint_method == ConstraintMethod::kManifold) return true;
+  return model_.num_alm() <= options_.manifold_max_constraints;
+}
+
+Step SolveRun::ManifoldIteration(int budget, Solver::LevelSummary* level) {
+  Eigen::VectorXd y = y_;
+  const internal::ConstrainedResult cr = constrained_.Minimize(
+      &x_, &y, grad_tol_level_, budget, deadline_);
+  cert_current_ = false;
+  summary_->inner_iterations += cr.iterations;
+  level->inner_iterations += cr.iterations;
+  if (y.size() == model_.num_alm() && y.allFinite()) y_ = y;
+  UpdatePrimal();
+  if (options_.verbosity >= 2) {
+    LOG(INFO) << "  manifold: obj "
+              << primal_ * model_.c_scale() * model_.sense() << " infeas "
+              << infeas_ << " |grad| " << cr.gradient_norm << " steps "
+              << cr.iterations << " cg " << constrained_.cg_iterations()
+              << " factorizations " << constrained_.factorizations()
+              << (cr.licq_failed ? " LICQ failed" : "");
+  }
+  if (cr.licq_failed) {
+    manifold_ = false;
+    summary_->manifold_fallback = true;
+    return Step::kContinue;
+  }
+  ++summary_->outer_iterations;
+  ++level->outer_iterations;
+  if (!(infeas_ <= options_.feasibility_tolerance)) return Step::kContinue;
+  return CheckCertificate(grad_tol_level_, cr.converged, false,
+                          Eigen::VectorXd());
 }
 
 bool SolveRun::TryKktPolish(bool trivially_certified, Eigen::VectorXd* y_alt) {
@@ -1041,6 +1098,7 @@ bool SolveRun::EscapeSaddle() {
   cert_current_ = false;
   grad_tol_level_ = options_.gradient_tolerance;
   trust_region_.ResetRadius();
+  constrained_.ResetRadius();
   kkt_next_try_ = options_.kkt_newton_infeasibility;
   early_hits_ = 0;
   failed_polishes_ = 0;
@@ -1080,7 +1138,8 @@ void SolveRun::FillSummary() {
   for (const Block& b : model_.blocks())
     summary_->final_ranks.push_back(b.rank);
   summary_->certificate_time_seconds = certificate_time_;
-  summary_->cg_iterations = trust_region_.cg_iterations();
+  summary_->cg_iterations =
+      trust_region_.cg_iterations() + constrained_.cg_iterations();
 }
 
 void SolveRun::UserSolution(const Eigen::VectorXd& x, Solution* out) const {

@@ -61,6 +61,24 @@ enum class InnerSolverType {
 };
 const char* InnerSolverTypeToString(InnerSolverType type);
 
+// How the general linear constraints are handled (docs/sdp_solver.md Sec.
+// 3.4).
+enum class ConstraintMethod {
+  // The manifold where it applies and was measured faster (a block of free
+  // rows or a trace sphere, no other row groups, no boundary constraint,
+  // m <= manifold_max_constraints, and a Gram matrix J J^T with at most
+  // manifold_max_gram_density of its entries nonzero), the augmented
+  // Lagrangian otherwise.
+  kAutomatic,
+  kAugmentedLagrangian,  // eq. (4): penalty and multiplier updates
+  // All constraints on the factor manifold, {Y : A(Y Y^T) = b}, where the
+  // structure allows it (as kAutomatic without the size and density tests);
+  // falls back to the augmented Lagrangian where J J^T is singular or
+  // ill-conditioned (LICQ fails) at an iterate.
+  kManifold,
+};
+const char* ConstraintMethodToString(ConstraintMethod method);
+
 enum class TerminationType {
   kConvergence,       // certificate, gap and feasibility within tolerance
   kNoConvergence,     // iteration / time / rank limit reached first
@@ -94,6 +112,11 @@ class Solver {
     InnerSolverType inner_solver = InnerSolverType::kAutomatic;
     // L-BFGS memory.
     int lbfgs_memory = 8;
+    // General constraints: augmented Lagrangian or on the manifold (Sec.
+    // 3.4); the size and Gram-density limits of kAutomatic.
+    ConstraintMethod constraint_method = ConstraintMethod::kAutomatic;
+    int manifold_max_constraints = 1000;
+    double manifold_max_gram_density = 1.0;
     // Trust region (docs/sdp_solver.md Sec. 3.3): truncated CG
     // preconditioned by M = I + (sigma / c) J_t^T J_t (the penalty part of
     // the Hessian, J_t the tangent-projected constraint Jacobian, applied
@@ -231,6 +254,10 @@ class Solver {
     int num_blocks = 0;
     int num_constraints = 0;           // m as given
     int num_manifold_constraints = 0;  // handled by the manifold
+    // The solve started with every constraint on the manifold (Sec. 3.4),
+    // and it fell back to the augmented Lagrangian (LICQ failed).
+    bool constraints_on_manifold = false;
+    bool manifold_fallback = false;
     bool warm_started = false;
 
     std::string BriefReport() const;

@@ -25,6 +25,14 @@ bool Solver::Options::IsValid(std::string* error) const {
     return fail("max_inner_iterations must be >= 1");
   if (lbfgs_memory < 1 || lbfgs_memory > 100)
     return fail("lbfgs_memory must be in [1, 100]");
+  if (constraint_method != ConstraintMethod::kAutomatic &&
+      constraint_method != ConstraintMethod::kAugmentedLagrangian &&
+      constraint_method != ConstraintMethod::kManifold)
+    return fail("constraint_method is not a ConstraintMethod");
+  if (manifold_max_constraints < 0)
+    return fail("manifold_max_constraints must be >= 0");
+  if (!(manifold_max_gram_density >= 0.0 && manifold_max_gram_density <= 1.0))
+    return fail("manifold_max_gram_density must be in [0, 1]");
   if (max_outer_iterations < 1)
     return fail("max_outer_iterations must be >= 1");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");

@@ -41,6 +41,18 @@ const char* InnerSolverTypeToString(InnerSolverType type) {
   return "UNKNOWN";
 }
 
+const char* ConstraintMethodToString(ConstraintMethod method) {
+  switch (method) {
+    case ConstraintMethod::kAutomatic:
+      return "AUTOMATIC";
+    case ConstraintMethod::kAugmentedLagrangian:
+      return "AUGMENTED_LAGRANGIAN";
+    case ConstraintMethod::kManifold:
+      return "MANIFOLD";
+  }
+  return "UNKNOWN";
+}
+
 bool StringToTerminationType(const std::string& s, TerminationType* type) {
   for (TerminationType t :
        {TerminationType::kConvergence, TerminationType::kNoConvergence,
@@ -74,6 +86,12 @@ std::string Solver::Summary::FullReport() const {
   os << "  blocks                " << num_blocks << "\n";
   os << "  constraints           " << num_constraints << " ("
      << num_manifold_constraints << " on the manifold)\n";
+  os << "  constraint method     "
+     << (constraints_on_manifold
+             ? (manifold_fallback ? "manifold, then augmented Lagrangian"
+                                  : "on the manifold")
+             : "augmented Lagrangian")
+     << "\n";
   os << "  warm started          " << (warm_started ? "yes" : "no") << "\n";
   os << "  primal objective      " << primal_objective << "\n";
   os << "  dual bound            " << dual_bound << "\n";

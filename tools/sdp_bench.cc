@@ -53,6 +53,8 @@ DEFINE_string(files, "",
               "Comma-separated glob patterns of .dat-s files (quote them); "
               "replaces --dir/--instances and prints per-setting medians.");
 DEFINE_string(inner_solver, "automatic", "automatic, trust_region or lbfgs.");
+DEFINE_string(constraint_method, "automatic",
+              "automatic, augmented_lagrangian or manifold.");
 DEFINE_int32(initial_rank, 0, "Initial rank (0 = automatic).");
 DEFINE_double(boundary_multiplier, -1.0,
               "Solver::Options::boundary_multiplier (< 0: the default).");
@@ -122,6 +124,11 @@ sdp::Solver::Options BenchOptions() {
     options.inner_solver = sdp::InnerSolverType::kTrustRegion;
   } else if (FLAGS_inner_solver == "lbfgs") {
     options.inner_solver = sdp::InnerSolverType::kLbfgs;
+  }
+  if (FLAGS_constraint_method == "augmented_lagrangian") {
+    options.constraint_method = sdp::ConstraintMethod::kAugmentedLagrangian;
+  } else if (FLAGS_constraint_method == "manifold") {
+    options.constraint_method = sdp::ConstraintMethod::kManifold;
   }
   return options;
 }

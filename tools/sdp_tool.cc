@@ -25,6 +25,8 @@ DEFINE_int32(seed, 1, "Seed of the random initial factors.");
 DEFINE_int32(verbosity, 0,
              "0 silent, 1 per staircase level, 2 per outer iteration.");
 DEFINE_string(inner_solver, "automatic", "automatic, trust_region or lbfgs.");
+DEFINE_string(constraint_method, "automatic",
+              "automatic, augmented_lagrangian or manifold.");
 DEFINE_bool(full_report, false, "Print Summary::FullReport().");
 DEFINE_double(initial_penalty, 0.0,
               "Solver::Options::initial_penalty (0: automatic).");
@@ -93,6 +95,15 @@ int main(int argc, char** argv) {
   } else if (FLAGS_inner_solver != "automatic") {
     std::cerr
         << "error: --inner_solver must be automatic, trust_region or lbfgs\n";
+    return 1;
+  }
+  if (FLAGS_constraint_method == "augmented_lagrangian") {
+    options.constraint_method = sdp::ConstraintMethod::kAugmentedLagrangian;
+  } else if (FLAGS_constraint_method == "manifold") {
+    options.constraint_method = sdp::ConstraintMethod::kManifold;
+  } else if (FLAGS_constraint_method != "automatic") {
+    std::cerr << "error: --constraint_method must be automatic, "
+                 "augmented_lagrangian or manifold\n";
     return 1;
   }
   if (!options.IsValid(&error)) {

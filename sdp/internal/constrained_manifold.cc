@@ -1,0 +1,324 @@
+#include "sdp/internal/constrained_manifold.h"
+
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+
+namespace {
+
+// rho regularisation of the trust region (the f round-off near the optimum).
+constexpr double kRhoRegularization = 1e3;
+// Relative CG residual floor (theta2: 17909 CG steps without, 305 with).
+constexpr double kCgFloor = 0.1;
+// Most CG steps per trust-region step.
+constexpr int kMaxCgSteps = 500;
+// Squared-pivot ratio of G below which LICQ counts as failed.
+// Squared-pivot ratio of the Cholesky factor of G (an estimate of
+// lambda_min / lambda_max) below which LICQ counts as failing: the solver
+// hands over to the augmented Lagrangian. theta1, whose optimum violates
+// LICQ (21 of 50 diagonal entries of X vanish there, and with them the
+// gradients of the edge constraints between them), measured total
+// 21 / 23 / 20 / 21 / 58 ms for 1e-2 / 1e-3 / 1e-4 / 1e-5 / 1e-14.
+constexpr double kLicqRatio = 1e-4;
+// Feasibility target of the restoration (scaled ||h||, times 1 + ||b||).
+constexpr double kFeasibility = 1e-13;
+constexpr double kAcceptFeasibility = 1e-10;
+// Chord steps of the retraction; Newton steps of the initial restoration.
+constexpr int kRetractionSteps = 10;
+// Then up to this many refactorisations at the trial point (Newton).
+constexpr int kRetractionNewton = 1;
+constexpr int kRestorationSteps = 30;
+
+// The Frobenius-sphere group of block b (or null): Applicable allows at most
+// one group per block, and only a trace group.
+const Group* TraceGroup(const Block& b) {
+  return b.groups.empty() ? nullptr : &b.groups[0];
+}
+
+}  // namespace
+
+bool ConstraintProjector::Applicable(const Model& model) {
+  if (model.num_alm() == 0 || model.num_alm() > kMaxManifoldConstraints ||
+      model.num_boundary() > 0)
+    return false;
+  for (const Block& b : model.blocks()) {
+    if (b.lin.size() > 0) return false;
+    if (b.groups.size() > 1) return false;
+    if (b.groups.size() == 1 && !b.groups[0].trace) return false;
+  }
+  return true;
+}
+
+double ConstraintProjector::Residual(const Eigen::VectorXd& x,
+                                     Eigen::VectorXd* h) const {
+  double obj;
+  model_.Forward(x, &obj, h);
+  *h -= model_.b();
+  const double r = h->norm();
+  return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
+bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
+                                    double min_ratio) {
+  const int m = model_.num_alm();
+  // The Jacobian of h, row i = 2 A_i Y (sparse: the positions of A_i).
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (b.cidx.empty()) continue;
+    const auto Yk = model_.Y(x, k);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      const int r = b.prow[p], c = b.pcol[p];
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        const double v = 2.0 * b.cval[q];
+        const int i = b.cidx[q];
+        for (int j = 0; j < b.rank; ++j) {
+          trip.emplace_back(i, b.offset + r * b.rank + j, v * Yk(c, j));
+          if (r != c)
+            trip.emplace_back(i, b.offset + c * b.rank + j, v * Yk(r, j));
+        }
+      }
+    }
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> J(m, model_.num_vars());
+  J.setFromTriplets(trip.begin(), trip.end());
+  const Eigen::SparseMatrix<double> JJt = J * J.transpose();
+  g_ = Eigen::MatrixXd(JJt);
+  // Frobenius sphere: P_b = I - u u^T on the block, u = Y / |Y|.
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (TraceGroup(b) == nullptr || b.cidx.empty()) continue;
+    const int nv = b.n * b.rank;
+    const Eigen::VectorXd u =
+        x.segment(b.offset, nv) / std::max(1e-300, x.segment(b.offset, nv).norm());
+    const Eigen::VectorXd q = J.middleCols(b.offset, nv) * u;
+    g_.noalias() -= q * q.transpose();
+  }
+  llt_.compute(g_);
+  if (llt_.info() != Eigen::Success) {
+    pivot_ratio_ = 0.0;
+    return false;
+  }
+  const Eigen::VectorXd piv = llt_.matrixLLT().diagonal().cwiseAbs2();
+  pivot_ratio_ = piv.minCoeff() / std::max(1e-300, piv.maxCoeff());
+  return std::isfinite(pivot_ratio_) && pivot_ratio_ >= min_ratio;
+}
+
+void ConstraintProjector::Project(const Eigen::VectorXd& x,
+                                  Eigen::VectorXd* v) {
+  model_.LinearizedA(x, *v, &z_);
+  w_ = llt_.solve(z_);
+  t_.setZero(model_.num_vars());
+  model_.ApplyConstraints(x, w_, &t_);
+  model_.Project(x, &t_);
+  *v -= t_;
+}
+
+void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
+                                      const Eigen::VectorXd& g,
+                                      Eigen::VectorXd* y) {
+  model_.LinearizedA(x, g, &z_);
+  // LinearizedA gives J g = 2 <A_i Y, g>, i.e. <grad h_i, g>.
+  *y = llt_.solve(z_);
+}
+
+double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
+                                    int steps) {
+  Eigen::VectorXd h;
+  double res = Residual(*xt, &h);
+  for (int s = 0; s < steps && res > tol; ++s) {
+    w_ = llt_.solve(h);
+    t_.setZero(model_.num_vars());
+    model_.ApplyConstraints(*xt, w_, &t_);
+    model_.Project(*xt, &t_);
+    x_try_ = *xt - t_;
+    model_.Retract(&x_try_);
+    Eigen::VectorXd h_try;
+    const double r = Residual(x_try_, &h_try);
+    if (!(r < res)) break;  // round-off floor or divergence: keep the best
+    xt->swap(x_try_);
+    h.swap(h_try);
+    res = r;
+  }
+  return res;
+}
+
+bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x) {
+  ++factorizations_;
+  if (!projector_.Factorize(x, kLicqRatio)) return false;
+  Eigen::VectorXd h;
+  double obj;
+  model_.Forward(x, &obj, &h);
+  f_ = obj;
+  const int m = model_.num_alm();
+  egrad_.setZero(model_.num_vars());
+  model_.Backward(x, Eigen::VectorXd::Zero(m), &egrad_);  // 2 C Y
+  model_.Project(x, &egrad_);
+  projector_.Multipliers(x, egrad_, &y_);
+  egrad_.setZero(model_.num_vars());
+  model_.Backward(x, y_, &egrad_);  // 2 (C - sum y_i A_i) Y
+  grad_ = egrad_;
+  model_.Project(x, &grad_);
+  projector_.Project(x, &grad_);
+  zero_res_.setZero(m);
+  hessian_.Linearize(x, y_, 0.0, zero_res_, egrad_);
+  return grad_.allFinite() && std::isfinite(f_);
+}
+
+void ConstrainedManifoldSolver::ApplyHessian(const Eigen::VectorXd& x,
+                                             const Eigen::VectorXd& u,
+                                             Eigen::VectorXd* out) {
+  hessian_.Apply(u, out);
+  projector_.Project(x, out);
+  ++cg_iterations_;
+}
+
+void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
+                                            Eigen::VectorXd* eta,
+                                            Eigen::VectorXd* heta) {
+  const int nv = model_.num_vars();
+  eta->setZero(nv);
+  heta->setZero(nv);
+  r_ = grad_;
+  d_ = -r_;
+  const double g0 = r_.norm();
+  const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
+  double rr = r_.squaredNorm();
+  const int cap = std::min(kMaxCgSteps, nv);
+  const auto to_boundary = [&](const Eigen::VectorXd& d,
+                               const Eigen::VectorXd& hd) {
+    // tau >= 0 with |eta + tau d| = radius.
+    const double ed = eta->dot(d), dd = d.squaredNorm(),
+                 ee = eta->squaredNorm();
+    const double tau =
+        (-ed + std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
+        std::max(1e-300, dd);
+    *eta += tau * d;
+    *heta += tau * hd;
+  };
+  for (int j = 0; j < cap; ++j) {
+    ApplyHessian(x, d_, &hd_);
+    const double dhd = d_.dot(hd_);
+    if (!(dhd > 0.0)) {
+      to_boundary(d_, hd_);
+      return;
+    }
+    const double alpha = rr / dhd;
+    if ((*eta + alpha * d_).norm() >= radius_) {
+      to_boundary(d_, hd_);
+      return;
+    }
+    *eta += alpha * d_;
+    *heta += alpha * hd_;
+    r_ += alpha * hd_;
+    const double rr_new = r_.squaredNorm();
+    if (std::sqrt(rr_new) <= target) return;
+    d_ = -r_ + (rr_new / rr) * d_;
+    rr = rr_new;
+  }
+}
+
+ConstrainedResult ConstrainedManifoldSolver::Minimize(
+    Eigen::VectorXd* x, Eigen::VectorXd* y, double tolerance,
+    int max_iterations, Clock::time_point deadline) {
+  ConstrainedResult res;
+  const double feas = kFeasibility * (1.0 + model_.b().norm());
+  // A trial point is kept with a residual up to this (its f corrected by
+  // -y^T h); the restoration aims at feas.
+  const double accept_feas = kAcceptFeasibility * (1.0 + model_.b().norm());
+  // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
+  {
+    Eigen::VectorXd xt = *x, h;
+    double r = projector_.Residual(xt, &h);
+    for (int s = 0; s < kRestorationSteps && r > feas; ++s) {
+      ++factorizations_;
+      if (!projector_.Factorize(xt, kLicqRatio)) {
+        res.licq_failed = true;
+        return res;
+      }
+      const double prev = r;
+      r = projector_.Restore(&xt, feas, 1);
+      if (!(r < prev) && r > 1e3 * feas) {
+        res.licq_failed = true;
+        return res;
+      }
+    }
+    if (r > feas) {
+      res.licq_failed = true;
+      return res;
+    }
+    x->swap(xt);
+  }
+  if (!Linearize(*x)) {
+    res.licq_failed = true;
+    return res;
+  }
+  *y = y_;
+  const double xnorm = x->norm();
+  const double max_radius = 2.0 * xnorm;
+  if (!(radius_ > 0.0)) radius_ = 0.2 * xnorm;
+  radius_ = std::max(radius_, 1e-8 * xnorm);
+  Eigen::VectorXd eta, heta, xt, h;
+  double gnorm = grad_.norm();
+  while (true) {
+    res.gradient_norm = gnorm;
+    if (gnorm <= tolerance) {
+      res.converged = true;
+      break;
+    }
+    if (res.iterations >= max_iterations || Clock::now() > deadline) break;
+    if (radius_ < 1e-14 * xnorm) break;
+    ++res.iterations;
+    TruncatedCg(*x, &eta, &heta);
+    const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
+    xt = *x + eta;
+    model_.Retract(&xt);
+    double r = projector_.Restore(&xt, feas, kRetractionSteps);
+    for (int s = 0; s < kRetractionNewton && std::isfinite(r) && r > accept_feas;
+         ++s) {
+      ++factorizations_;
+      if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
+      r = trial_projector_.Restore(&xt, feas, 2);
+    }
+    double rho = -std::numeric_limits<double>::infinity();
+    double ft = 0.0;
+    if (r <= accept_feas) {
+      // f - y^T h: f at the nearest point of M to second order, so that a
+      // residual at the round-off floor of the restoration does not spoil rho.
+      model_.Forward(xt, &ft, &h);
+      h -= model_.b();
+      ft -= y_.dot(h);
+      const double delta =
+          kRhoRegularization * std::numeric_limits<double>::epsilon() *
+          std::max(1.0, std::fabs(f_));
+      rho = (f_ - ft + delta) / (mdec + delta);
+    }
+    const bool accept = rho > 0.1;
+    if (rho < 0.25) {
+      radius_ *= 0.25;
+    } else if (rho > 0.75 && eta.norm() >= 0.99 * radius_) {
+      radius_ = std::min(2.0 * radius_, max_radius);
+    }
+    if (!accept) continue;
+    if (!Linearize(xt)) {
+      // LICQ fails at the new point: stop at the last good one.
+      res.licq_failed = true;
+      break;
+    }
+    x->swap(xt);
+    *y = y_;
+    gnorm = grad_.norm();
+  }
+  return res;
+}
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik

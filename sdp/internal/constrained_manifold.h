@@ -1,0 +1,133 @@
+// Every linear constraint on the manifold (docs/sdp_solver.md Sec. 3.4):
+// instead of the augmented Lagrangian, minimise f(Y) = <C, Y Y^T> over
+//
+//   M = {Y on the base manifold (row groups) : h(Y) = A(Y Y^T) - b = 0},
+//
+// a smooth manifold where the Jacobian J of h (row i: 2 A_i Y, sparse),
+// restricted to the base tangent space, has full row rank (LICQ; Boumal,
+// Voroninski and Bandeira 2018, "smooth SDPs"). With P_b the base tangent
+// projection and G = J P_b J^T (m x m):
+//
+//   tangent projection  P(V) = V - P_b J^T G^{-1} J V   (V tangent to the base)
+//   multipliers         y = G^{-1} J P_b grad f          (least squares)
+//   Riemannian gradient P_b(2 (C - sum_i y_i A_i) Y)
+//   Riemannian Hessian  P(2 S_y U - W(U)),  S_y = C - sum_i y_i A_i
+//
+// (W the base manifold's Weingarten term of the Euclidean gradient of the
+// Lagrangian; S_y is the certificate matrix of eq. 6 up to Lambda), and
+// the retraction R_b(Y + eta) followed by chord Gauss-Newton steps
+// Y <- R_b(Y - P_b J^T G^{-1} h) with G of the base point. No penalty, no
+// outer iterations; y is what the certificate uses.
+//
+// Supported blocks: free rows or one trace group (the Frobenius sphere, on
+// which P_b = I - y y^T, y = Y / |Y|, so G = J J^T - (J y)(J y)^T), no
+// linear constraint a^T Y = 0, no boundary constraint (Applicable).
+#ifndef CERES_IK_SDP_INTERNAL_CONSTRAINED_MANIFOLD_H_
+#define CERES_IK_SDP_INTERNAL_CONSTRAINED_MANIFOLD_H_
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "sdp/internal/clock.h"
+#include "sdp/internal/hessian.h"
+#include "sdp/internal/model.h"
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+
+// Largest m for which G is formed and factorised densely.
+constexpr int kMaxManifoldConstraints = 1000;
+
+// G = J P_b J^T at a point, its Cholesky factor, and the operations above.
+class ConstraintProjector {
+ public:
+  explicit ConstraintProjector(const Model& model) : model_(model) {}
+
+  // True when the structure of `model` is supported (see the file comment).
+  static bool Applicable(const Model& model);
+
+  // Forms and factorises G at x (on the base manifold). False when G is
+  // singular or ill-conditioned: min pivot^2 < min_ratio * max diag
+  // (LICQ fails at x).
+  bool Factorize(const Eigen::VectorXd& x, double min_ratio);
+  // Smallest / largest squared pivot of the factor (an estimate of G's
+  // eigenvalue range).
+  double pivot_ratio() const { return pivot_ratio_; }
+
+  // v (tangent to the base at x, the point of Factorize) <- P(v).
+  void Project(const Eigen::VectorXd& x, Eigen::VectorXd* v);
+  // y = G^{-1} J g for g tangent to the base at x.
+  void Multipliers(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
+                   Eigen::VectorXd* y);
+  // Chord Gauss-Newton steps xt <- R_b(xt - P_b J(xt)^T G^{-1} h(xt)) with
+  // the factor of the last Factorize, until ||h|| <= tol or `steps` steps;
+  // returns ||h|| at exit (+inf if non-finite).
+  double Restore(Eigen::VectorXd* xt, double tol, int steps);
+  // ||A(X) - b|| at x.
+  double Residual(const Eigen::VectorXd& x, Eigen::VectorXd* h) const;
+
+ private:
+  const Model& model_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::MatrixXd g_;
+  Eigen::VectorXd z_, w_, t_, x_try_;
+  double pivot_ratio_ = 0.0;
+};
+
+struct ConstrainedResult {
+  int iterations = 0;          // trust-region steps
+  double gradient_norm = 0.0;  // Riemannian, at exit
+  bool converged = false;      // gradient_norm <= tolerance
+  bool licq_failed = false;    // G singular / ill-conditioned at an iterate
+  bool numerical_failure = false;
+};
+
+// Riemannian trust region (Steihaug-Toint truncated CG, exact Hessian) on
+// M. x need not be on M at entry (it is restored first).
+class ConstrainedManifoldSolver {
+ public:
+  explicit ConstrainedManifoldSolver(const Model& model)
+      : model_(model),
+        projector_(model),
+        trial_projector_(model),
+        hessian_(model) {}
+
+  // Minimises f from *x until |grad| <= tolerance, max_iterations steps,
+  // the deadline, or a LICQ failure (then *x is the last iterate on M, or
+  // the entry point if M was never reached). *y: the multipliers at *x.
+  ConstrainedResult Minimize(Eigen::VectorXd* x, Eigen::VectorXd* y,
+                             double tolerance, int max_iterations,
+                             Clock::time_point deadline);
+
+  long cg_iterations() const { return cg_iterations_; }
+  long factorizations() const { return factorizations_; }
+  void ResetRadius() { radius_ = 0.0; }
+
+ private:
+  // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x_.
+  bool Linearize(const Eigen::VectorXd& x);
+  void ApplyHessian(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                    Eigen::VectorXd* out);
+  // Steihaug-Toint CG on Hess eta = -grad within radius_.
+  void TruncatedCg(const Eigen::VectorXd& x, Eigen::VectorXd* eta,
+                   Eigen::VectorXd* heta);
+
+  const Model& model_;
+  ConstraintProjector projector_;
+  // Refactorised at a trial point whose chord retraction stalls.
+  ConstraintProjector trial_projector_;
+  AugmentedLagrangianHessian hessian_;
+  Eigen::VectorXd y_, grad_, egrad_, zero_res_;
+  double f_ = 0.0;
+  double radius_ = 0.0;
+  long cg_iterations_ = 0;
+  long factorizations_ = 0;
+  Eigen::VectorXd r_, d_, hd_;  // CG scratch
+};
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik
+
+#endif  // CERES_IK_SDP_INTERNAL_CONSTRAINED_MANIFOLD_H_
