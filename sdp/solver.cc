@@ -658,8 +658,8 @@ bool SolveRun::UseManifold() const {
 
 Step SolveRun::ManifoldIteration(int budget, Solver::LevelSummary* level) {
   Eigen::VectorXd y = y_;
-  const internal::ConstrainedResult cr = constrained_.Minimize(
-      &x_, &y, grad_tol_level_, budget, deadline_);
+  const internal::ConstrainedResult cr =
+      constrained_.Minimize(&x_, &y, grad_tol_level_, budget, deadline_);
   cert_current_ = false;
   summary_->inner_iterations += cr.iterations;
   level->inner_iterations += cr.iterations;

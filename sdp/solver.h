@@ -64,15 +64,16 @@ const char* InnerSolverTypeToString(InnerSolverType type);
 // How the general linear constraints are handled (docs/sdp_solver.md Sec.
 // 3.4).
 enum class ConstraintMethod {
-  // The manifold where it applies and was measured faster (a block of free
-  // rows or a trace sphere, no other row groups, no boundary constraint,
-  // m <= manifold_max_constraints, and a Gram matrix J J^T with at most
-  // manifold_max_gram_density of its entries nonzero), the augmented
-  // Lagrangian otherwise.
+  // The manifold where it applies (every block free rows or a trace
+  // sphere, no other row groups, no a^T Y = 0, no boundary constraint) and
+  // m <= manifold_max_constraints (each trust-region step factorises the
+  // dense m x m Gram matrix: theta1, m = 103, 120 -> 20 ms; theta2,
+  // m = 497, 140 -> 237 ms), the augmented Lagrangian otherwise. The IK
+  // relaxations (Stiefel row groups) never qualify.
   kAutomatic,
   kAugmentedLagrangian,  // eq. (4): penalty and multiplier updates
   // All constraints on the factor manifold, {Y : A(Y Y^T) = b}, where the
-  // structure allows it (as kAutomatic without the size and density tests);
+  // structure allows it (as kAutomatic without the size test, m <= 1000);
   // falls back to the augmented Lagrangian where J J^T is singular or
   // ill-conditioned (LICQ fails) at an iterate.
   kManifold,
@@ -112,11 +113,11 @@ class Solver {
     InnerSolverType inner_solver = InnerSolverType::kAutomatic;
     // L-BFGS memory.
     int lbfgs_memory = 8;
-    // General constraints: augmented Lagrangian or on the manifold (Sec.
-    // 3.4); the size and Gram-density limits of kAutomatic.
+    // General constraints: augmented Lagrangian or on the manifold
+    // (docs/sdp_solver.md Sec. 3.4), and the largest m for which
+    // kAutomatic picks the manifold.
     ConstraintMethod constraint_method = ConstraintMethod::kAutomatic;
-    int manifold_max_constraints = 1000;
-    double manifold_max_gram_density = 1.0;
+    int manifold_max_constraints = 200;
     // Trust region (docs/sdp_solver.md Sec. 3.3): truncated CG
     // preconditioned by M = I + (sigma / c) J_t^T J_t (the penalty part of
     // the Hessian, J_t the tangent-projected constraint Jacobian, applied

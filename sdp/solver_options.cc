@@ -31,8 +31,6 @@ bool Solver::Options::IsValid(std::string* error) const {
     return fail("constraint_method is not a ConstraintMethod");
   if (manifold_max_constraints < 0)
     return fail("manifold_max_constraints must be >= 0");
-  if (!(manifold_max_gram_density >= 0.0 && manifold_max_gram_density <= 1.0))
-    return fail("manifold_max_gram_density must be in [0, 1]");
   if (max_outer_iterations < 1)
     return fail("max_outer_iterations must be >= 1");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");

@@ -96,8 +96,8 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
     const Block& b = model_.block(k);
     if (TraceGroup(b) == nullptr || b.cidx.empty()) continue;
     const int nv = b.n * b.rank;
-    const Eigen::VectorXd u =
-        x.segment(b.offset, nv) / std::max(1e-300, x.segment(b.offset, nv).norm());
+    const Eigen::VectorXd u = x.segment(b.offset, nv) /
+                              std::max(1e-300, x.segment(b.offset, nv).norm());
     const Eigen::VectorXd q = J.middleCols(b.offset, nv) * u;
     g_.noalias() -= q * q.transpose();
   }
@@ -198,7 +198,8 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
     const double ed = eta->dot(d), dd = d.squaredNorm(),
                  ee = eta->squaredNorm();
     const double tau =
-        (-ed + std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
+        (-ed +
+         std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
         std::max(1e-300, dd);
     *eta += tau * d;
     *heta += tau * hd;
@@ -281,8 +282,8 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     xt = *x + eta;
     model_.Retract(&xt);
     double r = projector_.Restore(&xt, feas, kRetractionSteps);
-    for (int s = 0; s < kRetractionNewton && std::isfinite(r) && r > accept_feas;
-         ++s) {
+    for (int s = 0;
+         s < kRetractionNewton && std::isfinite(r) && r > accept_feas; ++s) {
       ++factorizations_;
       if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
       r = trial_projector_.Restore(&xt, feas, 2);
@@ -295,9 +296,9 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
       model_.Forward(xt, &ft, &h);
       h -= model_.b();
       ft -= y_.dot(h);
-      const double delta =
-          kRhoRegularization * std::numeric_limits<double>::epsilon() *
-          std::max(1.0, std::fabs(f_));
+      const double delta = kRhoRegularization *
+                           std::numeric_limits<double>::epsilon() *
+                           std::max(1.0, std::fabs(f_));
       rho = (f_ - ft + delta) / (mdec + delta);
     }
     const bool accept = rho > 0.1;

@@ -1,0 +1,162 @@
+// Every constraint on the manifold (Solver::Options::constraint_method,
+// docs/sdp_solver.md Sec. 3.4): the same certified optimum as the augmented
+// Lagrangian on SDPs with known values, the LICQ fallback, the automatic
+// rule, determinism and the option checks.
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "sdp/problem.h"
+#include "sdp/solver.h"
+
+namespace ceres_ik {
+namespace sdp {
+namespace {
+
+constexpr double kObjectiveTolerance = 1e-6;
+constexpr double kBoundRoundOff = 1e-9;
+
+// Lovasz theta SDP of a graph: max <J, X> s.t. tr X = 1, X_ij = 0 on the
+// edges (SDPLIB theta*). `duplicate`: the first edge constraint twice (J J^T
+// is singular at every point: LICQ fails everywhere).
+Problem ThetaProblem(int n, const std::vector<std::pair<int, int>>& edges,
+                     bool duplicate = false) {
+  Problem p;
+  p.set_sense(Sense::kMaximize);
+  p.AddPsdBlock(n);
+  for (int i = 0; i < n; ++i)
+    for (int j = i; j < n; ++j) p.AddObjectiveEntry(0, i, j, 1.0);
+  const int t = p.AddConstraint(1.0);
+  for (int i = 0; i < n; ++i) p.AddConstraintEntry(t, 0, i, i, 1.0);
+  for (size_t e = 0; e < edges.size(); ++e) {
+    for (int copy = 0; copy < (duplicate && e == 0 ? 2 : 1); ++copy) {
+      const int c = p.AddConstraint(0.0);
+      p.AddConstraintEntry(c, 0, edges[e].first, edges[e].second, 1.0);
+    }
+  }
+  return p;
+}
+
+std::vector<std::pair<int, int>> Cycle(int n) {
+  std::vector<std::pair<int, int>> e;
+  for (int i = 0; i < n; ++i) e.emplace_back(i, (i + 1) % n);
+  return e;
+}
+
+// theta(C_n) for odd n (Lovasz 1979): n cos(pi/n) / (1 + cos(pi/n)).
+double ThetaOddCycle(int n) {
+  const double c = std::cos(M_PI / n);
+  return n * c / (1.0 + c);
+}
+
+Solver::Summary Solve(const Problem& p, ConstraintMethod method, Solution* s) {
+  Solver::Options options;
+  options.constraint_method = method;
+  Solver::Summary summary;
+  Solver::Solve(options, p, s, &summary);
+  return summary;
+}
+
+TEST(ConstrainedManifold, SameCertifiedOptimumAsAugmentedLagrangian) {
+  for (int n : {5, 7, 9}) {
+    SCOPED_TRACE("C_" + std::to_string(n));
+    const Problem p = ThetaProblem(n, Cycle(n));
+    const double optimum = ThetaOddCycle(n);
+    Solution sm, sa;
+    const Solver::Summary m = Solve(p, ConstraintMethod::kManifold, &sm);
+    const Solver::Summary a =
+        Solve(p, ConstraintMethod::kAugmentedLagrangian, &sa);
+    for (const Solver::Summary* s : {&m, &a}) {
+      ASSERT_EQ(s->termination_type, TerminationType::kConvergence)
+          << s->FullReport();
+      EXPECT_NEAR(s->primal_objective, optimum, kObjectiveTolerance);
+      // An upper bound (maximisation), rigorous.
+      EXPECT_GE(s->dual_bound, optimum - kBoundRoundOff);
+      EXPECT_LE(s->primal_infeasibility, 1e-8);
+    }
+    EXPECT_TRUE(m.constraints_on_manifold);
+    EXPECT_FALSE(m.manifold_fallback) << m.FullReport();
+    EXPECT_FALSE(a.constraints_on_manifold);
+    // The multipliers of the manifold path certify: the dual objective b^T y
+    // (b = e_0, the trace row) is the bound.
+    EXPECT_NEAR(sm.y(0), optimum, 1e-5);
+  }
+}
+
+TEST(ConstrainedManifold, FallsBackWhenLicqFails) {
+  const Problem p = ThetaProblem(5, Cycle(5), /*duplicate=*/true);
+  Solution s;
+  const Solver::Summary m = Solve(p, ConstraintMethod::kManifold, &s);
+  ASSERT_EQ(m.termination_type, TerminationType::kConvergence)
+      << m.FullReport();
+  EXPECT_TRUE(m.constraints_on_manifold);
+  EXPECT_TRUE(m.manifold_fallback);
+  EXPECT_NEAR(m.primal_objective, ThetaOddCycle(5), kObjectiveTolerance);
+  EXPECT_GE(m.dual_bound, ThetaOddCycle(5) - kBoundRoundOff);
+}
+
+TEST(ConstrainedManifold, AutomaticRule) {
+  const Problem theta = ThetaProblem(7, Cycle(7));
+  Solution s;
+  EXPECT_TRUE(
+      Solve(theta, ConstraintMethod::kAutomatic, &s).constraints_on_manifold);
+  {
+    Solver::Options options;
+    options.manifold_max_constraints = 6;  // m = 7 edge rows
+    Solver::Summary summary;
+    Solution s2;
+    Solver::Solve(options, theta, &s2, &summary);
+    EXPECT_EQ(summary.termination_type, TerminationType::kConvergence);
+    EXPECT_FALSE(summary.constraints_on_manifold);
+  }
+  // Identity sub-blocks (Stiefel rows, the IK relaxations) are not
+  // supported: the augmented Lagrangian even when the manifold is forced.
+  Problem stiefel;
+  stiefel.AddPsdBlock(5);
+  stiefel.AddIdentitySubblock(0, 0, 2);
+  stiefel.AddIdentitySubblock(0, 2, 2);
+  stiefel.SetFixedDiagonal(0, 4, 1.0);
+  stiefel.AddObjectiveEntry(0, 0, 2, -1.0);
+  stiefel.AddObjectiveEntry(0, 1, 3, -1.0);
+  stiefel.AddObjectiveEntry(0, 0, 4, 0.3);
+  const int c = stiefel.AddConstraint(0.5);
+  stiefel.AddConstraintEntry(c, 0, 1, 4, 1.0);
+  Solution s3;
+  const Solver::Summary ik = Solve(stiefel, ConstraintMethod::kManifold, &s3);
+  EXPECT_EQ(ik.termination_type, TerminationType::kConvergence)
+      << ik.FullReport();
+  EXPECT_FALSE(ik.constraints_on_manifold);
+}
+
+TEST(ConstrainedManifold, DeterministicForASeed) {
+  const Problem p = ThetaProblem(9, Cycle(9));
+  Solution a, b;
+  const Solver::Summary sa = Solve(p, ConstraintMethod::kManifold, &a);
+  const Solver::Summary sb = Solve(p, ConstraintMethod::kManifold, &b);
+  EXPECT_EQ(sa.primal_objective, sb.primal_objective);
+  EXPECT_EQ(sa.inner_iterations, sb.inner_iterations);
+  EXPECT_EQ(sa.cg_iterations, sb.cg_iterations);
+  EXPECT_EQ(a.factors[0], b.factors[0]);
+  EXPECT_EQ(a.y, b.y);
+}
+
+TEST(ConstrainedManifold, InvalidOptions) {
+  std::string error;
+  Solver::Options options;
+  options.manifold_max_constraints = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("manifold_max_constraints"), std::string::npos);
+  options = Solver::Options();
+  options.constraint_method = static_cast<ConstraintMethod>(7);
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("constraint_method"), std::string::npos);
+  EXPECT_STREQ(ConstraintMethodToString(ConstraintMethod::kManifold),
+               "MANIFOLD");
+  EXPECT_TRUE(Solver::Options().IsValid(&error));
+}
+
+}  // namespace
+}  // namespace sdp
+}  // namespace ceres_ik
