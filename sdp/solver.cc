@@ -101,6 +101,9 @@ constexpr int kRestoreSteps = 3;
 // ... tried only while lambda_min >= kPolishFactor * (-tol) (hinf1, hinf2:
 // -2.5 tol), at most kMaxFailedPolishes times per staircase level.
 constexpr double kPolishFactor = 10.0;
+// Penalty (scaled units) of the augmented Lagrangian after a LICQ fallback
+// from the manifold (SolveRun::ManifoldIteration).
+constexpr double kFallbackPenalty = 1000.0;
 constexpr int kMaxFailedPolishes = 2;
 
 // Initial rank of a block whose rows are all in identity groups of size
@@ -676,6 +679,11 @@ Step SolveRun::ManifoldIteration(int budget, Solver::LevelSummary* level) {
   if (cr.licq_failed) {
     manifold_ = false;
     summary_->manifold_fallback = true;
+    // After progress on M the point is feasible and y accurate: the ALM
+    // starts at a large penalty (theta1, seeds 1-5: 414-701 CG steps in 9
+    // outer iterations at the initial sigma = 10, 220-239 in 4 at 1000, 217-268
+    // in 3 at 3000). A failure at the first point keeps the ALM path as is.
+    if (cr.iterations > 0) sigma_ = std::max(sigma_, kFallbackPenalty);
     return Step::kContinue;
   }
   ++summary_->outer_iterations;

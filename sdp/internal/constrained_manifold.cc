@@ -1,6 +1,5 @@
 #include "sdp/internal/constrained_manifold.h"
 
-#include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -64,42 +63,86 @@ double ConstraintProjector::Residual(const Eigen::VectorXd& x,
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
 
+void ConstraintProjector::BuildStructure() {
+  structure_.assign(model_.num_blocks(), BlockStructure());
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    BlockStructure& st = structure_[k];
+    // Distinct constraints per row of Y_k (the rows of J restricted to Y_a).
+    std::vector<std::vector<int>> row_cons(b.n);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        row_cons[b.prow[p]].push_back(b.cidx[q]);
+        row_cons[b.pcol[p]].push_back(b.cidx[q]);
+      }
+    }
+    st.row_start.assign(b.n + 1, 0);
+    for (int a = 0; a < b.n; ++a) {
+      std::sort(row_cons[a].begin(), row_cons[a].end());
+      row_cons[a].erase(std::unique(row_cons[a].begin(), row_cons[a].end()),
+                        row_cons[a].end());
+      st.row_start[a + 1] = st.row_start[a] + row_cons[a].size();
+      st.slot_cons.insert(st.slot_cons.end(), row_cons[a].begin(),
+                          row_cons[a].end());
+    }
+    const auto slot = [&](int a, int i) {
+      const auto it =
+          std::lower_bound(row_cons[a].begin(), row_cons[a].end(), i);
+      return st.row_start[a] + static_cast<int>(it - row_cons[a].begin());
+    };
+    st.slot_r.resize(b.cval.size());
+    st.slot_c.resize(b.cval.size());
+    for (int p = 0; p < np; ++p) {
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        st.slot_r[q] = slot(b.prow[p], b.cidx[q]);
+        st.slot_c[q] = slot(b.pcol[p], b.cidx[q]);
+      }
+    }
+  }
+}
+
 bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
                                     double min_ratio) {
   const int m = model_.num_alm();
-  // The Jacobian of h, row i = 2 A_i Y (sparse: the positions of A_i).
-  std::vector<Eigen::Triplet<double>> trip;
+  if (structure_.empty()) BuildStructure();
+  // G = J P_b J^T accumulated row by row of Y: with V_a the rows of J on
+  // Y_a (one per constraint touching row a), J J^T = sum_a V_a V_a^T.
+  g_.setZero(m, m);
   for (int k = 0; k < model_.num_blocks(); ++k) {
     const Block& b = model_.block(k);
     if (b.cidx.empty()) continue;
+    const BlockStructure& st = structure_[k];
     const auto Yk = model_.Y(x, k);
+    v_.setZero(st.slot_cons.size(), b.rank);
     const int np = static_cast<int>(b.prow.size());
     for (int p = 0; p < np; ++p) {
       const int r = b.prow[p], c = b.pcol[p];
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         const double v = 2.0 * b.cval[q];
-        const int i = b.cidx[q];
-        for (int j = 0; j < b.rank; ++j) {
-          trip.emplace_back(i, b.offset + r * b.rank + j, v * Yk(c, j));
-          if (r != c)
-            trip.emplace_back(i, b.offset + c * b.rank + j, v * Yk(r, j));
+        v_.row(st.slot_r[q]) += v * Yk.row(c);
+        if (r != c) v_.row(st.slot_c[q]) += v * Yk.row(r);
+      }
+    }
+    for (int a = 0; a < b.n; ++a) {
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s) {
+        const int i = st.slot_cons[s];
+        for (int t = s; t < st.row_start[a + 1]; ++t) {
+          const double d = v_.row(s).dot(v_.row(t));
+          g_(i, st.slot_cons[t]) += d;
+          if (t != s) g_(st.slot_cons[t], i) += d;
         }
       }
     }
-  }
-  Eigen::SparseMatrix<double, Eigen::RowMajor> J(m, model_.num_vars());
-  J.setFromTriplets(trip.begin(), trip.end());
-  const Eigen::SparseMatrix<double> JJt = J * J.transpose();
-  g_ = Eigen::MatrixXd(JJt);
-  // Frobenius sphere: P_b = I - u u^T on the block, u = Y / |Y|.
-  for (int k = 0; k < model_.num_blocks(); ++k) {
-    const Block& b = model_.block(k);
-    if (TraceGroup(b) == nullptr || b.cidx.empty()) continue;
-    const int nv = b.n * b.rank;
-    const Eigen::VectorXd u = x.segment(b.offset, nv) /
-                              std::max(1e-300, x.segment(b.offset, nv).norm());
-    const Eigen::VectorXd q = J.middleCols(b.offset, nv) * u;
-    g_.noalias() -= q * q.transpose();
+    // Frobenius sphere: P_b = I - u u^T on the block, u = Y / |Y|, so
+    // G -= (J u)(J u)^T.
+    if (TraceGroup(b) == nullptr) continue;
+    const double norm = std::max(1e-300, Yk.norm());
+    q_.setZero(m);
+    for (int a = 0; a < b.n; ++a)
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+        q_(st.slot_cons[s]) += v_.row(s).dot(Yk.row(a)) / norm;
+    g_.noalias() -= q_ * q_.transpose();
   }
   llt_.compute(g_);
   if (llt_.info() != Eigen::Success) {

@@ -27,6 +27,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <vector>
 
 #include "sdp/internal/clock.h"
 #include "sdp/internal/hessian.h"
@@ -68,7 +69,18 @@ class ConstraintProjector {
   double Residual(const Eigen::VectorXd& x, Eigen::VectorXd* h) const;
 
  private:
+  // Per block: the constraints touching each row a of Y_k (slots
+  // row_start[a] .. row_start[a + 1] - 1, constraint slot_cons[s]) and, per
+  // constraint entry q, the slots of its row and column ends.
+  struct BlockStructure {
+    std::vector<int> row_start, slot_cons, slot_r, slot_c;
+  };
+  void BuildStructure();
+
   const Model& model_;
+  std::vector<BlockStructure> structure_;
+  RowMatrix v_;
+  Eigen::VectorXd q_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::MatrixXd g_;
   Eigen::VectorXd z_, w_, t_, x_try_;
