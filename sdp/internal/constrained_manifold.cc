@@ -24,7 +24,7 @@ constexpr int kMaxCgSteps = 500;
 // LICQ (21 of 50 diagonal entries of X vanish there, and with them the
 // gradients of the edge constraints between them), measured total
 // 21 / 23 / 20 / 21 / 58 ms for 1e-2 / 1e-3 / 1e-4 / 1e-5 / 1e-14.
-constexpr double kLicqRatio = 1e-4;
+constexpr double kLicqRatio = 1e-3;
 // Feasibility target of the restoration (scaled ||h||, times 1 + ||b||).
 constexpr double kFeasibility = 1e-13;
 constexpr double kAcceptFeasibility = 1e-10;
