@@ -129,9 +129,8 @@ void Model::LinearizedA(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
     if (b.cidx.empty()) continue;
     const auto Yk = Y(x, static_cast<int>(k));
     const auto Uk = Y(u, static_cast<int>(k));
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) {
-      if (b.pstart[p] == b.pstart[p + 1]) continue;
+    const auto add = [&](int p) {
+      if (b.pstart[p] == b.pstart[p + 1]) return;
       const int r = b.prow[p], c = b.pcol[p];
       const double d =
           r == c ? 2.0 * Yk.row(r).dot(Uk.row(r))
@@ -139,7 +138,15 @@ void Model::LinearizedA(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         (*delta)(b.cidx[q]) += b.cval[q] * d;
       }
+    };
+    // With a low-rank C only the positions in alm_pos carry constraint
+    // entries (the same ones in the same order: identical sums).
+    if (b.low_rank_c()) {
+      for (int p : b.alm_pos) add(p);
+      continue;
     }
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) add(p);
   }
 }
 
@@ -151,18 +158,23 @@ void Model::ApplyConstraints(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
     if (b.cidx.empty()) continue;
     const auto Yk = Y(x, static_cast<int>(k));
     Eigen::Map<RowMatrix> Ok(out->data() + b.offset, b.n, b.rank);
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) {
+    const auto add = [&](int p) {
       double c = 0.0;
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         c += w(b.cidx[q]) * b.cval[q];
       }
-      if (c == 0.0) continue;
+      if (c == 0.0) return;
       c *= 2.0;
       const int r = b.prow[p], cc = b.pcol[p];
       Ok.row(r) += c * Yk.row(cc);
       if (r != cc) Ok.row(cc) += c * Yk.row(r);
+    };
+    if (b.low_rank_c()) {
+      for (int p : b.alm_pos) add(p);
+      continue;
     }
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) add(p);
   }
 }
 
