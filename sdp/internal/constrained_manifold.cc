@@ -1,5 +1,6 @@
 #include "sdp/internal/constrained_manifold.h"
 
+#include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -102,13 +103,69 @@ void ConstraintProjector::BuildStructure() {
   }
 }
 
+void ConstraintProjector::BuildSparsePattern() {
+  const int m = model_.num_alm();
+  int trace_blocks = 0;
+  for (const Block& b : model_.blocks())
+    trace_blocks += TraceGroup(b) != nullptr && !b.cidx.empty();
+  sparse_ = trace_blocks <= 1;
+  if (!sparse_) return;
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (b.cidx.empty()) continue;
+    const BlockStructure& st = structure_[k];
+    for (int a = 0; a < b.n; ++a)
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+        for (int t = s; t < st.row_start[a + 1]; ++t) {
+          const int i = st.slot_cons[s], j = st.slot_cons[t];
+          trip.emplace_back(std::max(i, j), std::min(i, j), 0.0);
+        }
+  }
+  for (int i = 0; i < m; ++i) trip.emplace_back(i, i, 0.0);
+  k_.resize(m, m);
+  k_.setFromTriplets(trip.begin(), trip.end());
+  k_.makeCompressed();
+  // Value index of every accumulated pair, in the order of Factorize.
+  pair_index_.clear();
+  const auto index = [&](int r, int c) {
+    const int* begin = k_.innerIndexPtr() + k_.outerIndexPtr()[c];
+    const int* end = k_.innerIndexPtr() + k_.outerIndexPtr()[c + 1];
+    return static_cast<int>(std::lower_bound(begin, end, r) -
+                            k_.innerIndexPtr());
+  };
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (b.cidx.empty()) continue;
+    const BlockStructure& st = structure_[k];
+    for (int a = 0; a < b.n; ++a)
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+        for (int t = s; t < st.row_start[a + 1]; ++t) {
+          const int i = st.slot_cons[s], j = st.slot_cons[t];
+          pair_index_.push_back(index(std::max(i, j), std::min(i, j)));
+        }
+  }
+  ldlt_.analyzePattern(k_);
+}
+
 bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
                                     double min_ratio) {
   const int m = model_.num_alm();
-  if (structure_.empty()) BuildStructure();
-  // G = J P_b J^T accumulated row by row of Y: with V_a the rows of J on
-  // Y_a (one per constraint touching row a), J J^T = sum_a V_a V_a^T.
-  g_.setZero(m, m);
+  if (structure_.empty()) {
+    BuildStructure();
+    BuildSparsePattern();
+  }
+  // K = J J^T accumulated row by row of Y: with V_a the rows of J on Y_a
+  // (one per constraint touching row a), J J^T = sum_a V_a V_a^T; then
+  // G = K - q q^T on a trace sphere. Sparse: K's lower triangle in k_
+  // (sparse LDL^T, G^{-1} by Sherman-Morrison); dense: G in g_.
+  if (sparse_) {
+    std::fill(k_.valuePtr(), k_.valuePtr() + k_.nonZeros(), 0.0);
+  } else {
+    g_.setZero(m, m);
+  }
+  has_q_ = false;
+  size_t pair = 0;
   for (int k = 0; k < model_.num_blocks(); ++k) {
     const Block& b = model_.block(k);
     if (b.cidx.empty()) continue;
@@ -124,40 +181,72 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
         if (r != c) v_.row(st.slot_c[q]) += v * Yk.row(r);
       }
     }
+    double* kv = sparse_ ? k_.valuePtr() : nullptr;
     for (int a = 0; a < b.n; ++a) {
       for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s) {
         const int i = st.slot_cons[s];
-        for (int t = s; t < st.row_start[a + 1]; ++t) {
+        for (int t = s; t < st.row_start[a + 1]; ++t, ++pair) {
           const double d = v_.row(s).dot(v_.row(t));
+          if (sparse_) {
+            kv[pair_index_[pair]] += d;  // slots of a row: distinct rows of G
+            continue;
+          }
           g_(i, st.slot_cons[t]) += d;
           if (t != s) g_(st.slot_cons[t], i) += d;
         }
       }
     }
     // Frobenius sphere: P_b = I - u u^T on the block, u = Y / |Y|, so
-    // G -= (J u)(J u)^T.
+    // G = K - (J u)(J u)^T.
     if (TraceGroup(b) == nullptr) continue;
     const double norm = std::max(1e-300, Yk.norm());
     q_.setZero(m);
     for (int a = 0; a < b.n; ++a)
       for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
         q_(st.slot_cons[s]) += v_.row(s).dot(Yk.row(a)) / norm;
-    g_.noalias() -= q_ * q_.transpose();
+    if (sparse_) {
+      has_q_ = true;
+    } else {
+      g_.noalias() -= q_ * q_.transpose();
+    }
   }
-  llt_.compute(g_);
-  if (llt_.info() != Eigen::Success) {
-    pivot_ratio_ = 0.0;
-    return false;
+  pivot_ratio_ = 0.0;
+  if (sparse_) {
+    ldlt_.factorize(k_);
+    if (ldlt_.info() != Eigen::Success) return false;
+    const Eigen::VectorXd& d = ldlt_.vectorD();
+    if (!(d.minCoeff() > 0.0)) return false;
+    pivot_ratio_ = d.minCoeff() / d.maxCoeff();
+    if (has_q_) {
+      // G = K - q q^T is positive definite iff 1 - q^T K^{-1} q > 0; that
+      // fraction also bounds how much of K's curvature G keeps along q.
+      kq_ = ldlt_.solve(q_);
+      smw_ = 1.0 - q_.dot(kq_);
+      pivot_ratio_ = std::min(pivot_ratio_, smw_);
+    }
+  } else {
+    llt_.compute(g_);
+    if (llt_.info() != Eigen::Success) return false;
+    const Eigen::VectorXd piv = llt_.matrixLLT().diagonal().cwiseAbs2();
+    pivot_ratio_ = piv.minCoeff() / std::max(1e-300, piv.maxCoeff());
   }
-  const Eigen::VectorXd piv = llt_.matrixLLT().diagonal().cwiseAbs2();
-  pivot_ratio_ = piv.minCoeff() / std::max(1e-300, piv.maxCoeff());
   return std::isfinite(pivot_ratio_) && pivot_ratio_ >= min_ratio;
+}
+
+void ConstraintProjector::Solve(const Eigen::VectorXd& rhs,
+                                Eigen::VectorXd* z) const {
+  if (!sparse_) {
+    *z = llt_.solve(rhs);
+    return;
+  }
+  *z = ldlt_.solve(rhs);
+  if (has_q_) *z += kq_ * (q_.dot(*z) / smw_);
 }
 
 void ConstraintProjector::Project(const Eigen::VectorXd& x,
                                   Eigen::VectorXd* v) {
   model_.LinearizedA(x, *v, &z_);
-  w_ = llt_.solve(z_);
+  Solve(z_, &w_);
   t_.setZero(model_.num_vars());
   model_.ApplyConstraints(x, w_, &t_);
   model_.Project(x, &t_);
@@ -169,7 +258,7 @@ void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
                                       Eigen::VectorXd* y) {
   model_.LinearizedA(x, g, &z_);
   // LinearizedA gives J g = 2 <A_i Y, g>, i.e. <grad h_i, g>.
-  *y = llt_.solve(z_);
+  Solve(z_, y);
 }
 
 double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
@@ -177,7 +266,7 @@ double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
   Eigen::VectorXd h;
   double res = Residual(*xt, &h);
   for (int s = 0; s < steps && res > tol; ++s) {
-    w_ = llt_.solve(h);
+    Solve(h, &w_);
     t_.setZero(model_.num_vars());
     model_.ApplyConstraints(*xt, w_, &t_);
     model_.Project(*xt, &t_);

@@ -27,6 +27,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/SparseCholesky>
 #include <vector>
 
 #include "sdp/internal/clock.h"
@@ -76,12 +77,24 @@ class ConstraintProjector {
     std::vector<int> row_start, slot_cons, slot_r, slot_c;
   };
   void BuildStructure();
+  // The pattern of K = J J^T (lower triangle) and its symbolic LDL^T; dense
+  // instead when more than one block has a trace group.
+  void BuildSparsePattern();
+  // z = G^{-1} rhs with the current factor.
+  void Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* z) const;
 
   const Model& model_;
   std::vector<BlockStructure> structure_;
   RowMatrix v_;
   Eigen::VectorXd q_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
+  bool sparse_ = false;
+  Eigen::SparseMatrix<double> k_;
+  std::vector<int> pair_index_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+  bool has_q_ = false;
+  Eigen::VectorXd kq_;
+  double smw_ = 1.0;
   Eigen::MatrixXd g_;
   Eigen::VectorXd z_, w_, t_, x_try_;
   double pivot_ratio_ = 0.0;
