@@ -684,6 +684,13 @@ Step SolveRun::ManifoldIteration(int budget, Solver::LevelSummary* level) {
     // outer iterations at the initial sigma = 10, 220-239 in 4 at 1000, 217-268
     // in 3 at 3000). A failure at the first point keeps the ALM path as is.
     if (cr.iterations > 0) sigma_ = std::max(sigma_, kFallbackPenalty);
+    // The Newton-KKT polish assumes LICQ, which has just failed; after a
+    // fallback it converged at optimal points whose least-squares
+    // multipliers did not certify, and its dense steps were dearer than the
+    // ALM's (12 random theta graphs, n = 20-60, m <= 200, docs/sdp_solver.md
+    // Sec. 7.6: geometric mean of the time against the ALM alone 0.49 with
+    // the polish, 0.20 without; truss3 13.7 -> 15 ms CPU).
+    if (cr.iterations > 0) kkt_off_ = true;
     return Step::kContinue;
   }
   ++summary_->outer_iterations;

@@ -3,6 +3,7 @@
 // Lagrangian on SDPs with known values, the LICQ fallback, the automatic
 // rule, determinism and the option checks.
 #include <cmath>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -83,6 +84,40 @@ TEST(ConstrainedManifold, SameCertifiedOptimumAsAugmentedLagrangian) {
     // (b = e_0, the trace row) is the bound.
     EXPECT_NEAR(sm.y(0), optimum, 1e-5);
   }
+}
+
+// A random graph (G(n, p) from a fixed mt19937 stream): LICQ fails near
+// the optimum, as on SDPLIB theta1; the automatic method falls back after
+// progress on the manifold and must reach the ALM's certified optimum.
+TEST(ConstrainedManifold, RandomGraphFallbackReachesTheSameOptimum) {
+  int fallbacks = 0;
+  for (unsigned seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::mt19937 rng(seed);
+    const int n = 30;
+    std::vector<std::pair<int, int>> edges;
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        if (rng() % 100 < 20) edges.emplace_back(i, j);
+    const Problem p = ThetaProblem(n, edges);
+    Solution sm, sa;
+    const Solver::Summary m = Solve(p, ConstraintMethod::kAutomatic, &sm);
+    const Solver::Summary a =
+        Solve(p, ConstraintMethod::kAugmentedLagrangian, &sa);
+    ASSERT_EQ(m.termination_type, TerminationType::kConvergence)
+        << m.FullReport();
+    ASSERT_EQ(a.termination_type, TerminationType::kConvergence)
+        << a.FullReport();
+    EXPECT_TRUE(m.constraints_on_manifold);
+    EXPECT_NEAR(m.primal_objective, a.primal_objective, kObjectiveTolerance);
+    EXPECT_GE(m.dual_bound, a.primal_objective - kObjectiveTolerance);
+    EXPECT_GE(a.dual_bound, m.primal_objective - kObjectiveTolerance);
+    fallbacks += m.manifold_fallback;
+  }
+  // Seeds 1 and 3 fall back, seed 2 converges on the manifold: both paths
+  // are exercised.
+  EXPECT_GE(fallbacks, 1);
+  EXPECT_LE(fallbacks, 2);
 }
 
 TEST(ConstrainedManifold, FallsBackWhenLicqFails) {
