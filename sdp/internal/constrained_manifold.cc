@@ -18,18 +18,21 @@ constexpr double kRhoRegularization = 1e3;
 constexpr double kCgFloor = 0.1;
 // Most CG steps per trust-region step.
 constexpr int kMaxCgSteps = 500;
-// Squared-pivot ratio of G below which LICQ counts as failed.
-// Squared-pivot ratio of the Cholesky factor of G (an estimate of
-// lambda_min / lambda_max) below which LICQ counts as failing: the solver
-// hands over to the augmented Lagrangian. theta1, whose optimum violates
-// LICQ (21 of 50 diagonal entries of X vanish there, and with them the
-// gradients of the edge constraints between them), measured total
-// 21 / 23 / 20 / 21 / 58 ms for 1e-2 / 1e-3 / 1e-4 / 1e-5 / 1e-14.
+// Pivot ratio of G (min / max of the LDL^T pivots of K = J J^T and
+// 1 - q^T K^{-1} q, or the squared Cholesky pivots of a dense G: an
+// estimate of lambda_min / lambda_max) below which LICQ counts as failing:
+// the solver hands over to the augmented Lagrangian. theta1, whose optimum
+// violates LICQ (21 of 50 diagonal entries of X vanish there, and with them
+// the gradients of the edge constraints between them), median solve
+// 10.9 / 9.2 / 8.6 / 8.5 / 9.2 / 9.4 ms for 1e-2 / 3e-3 / 1e-3 / 3e-4 /
+// 1e-4 / 1e-5 (docs/sdp_solver.md Sec. 3.4; 58 ms without a hand-off).
 constexpr double kLicqRatio = 1e-3;
 // Feasibility target of the restoration (scaled ||h||, times 1 + ||b||).
 constexpr double kFeasibility = 1e-13;
 constexpr double kAcceptFeasibility = 1e-10;
-// Chord steps of the retraction; Newton steps of the initial restoration.
+// Chord steps of the retraction (3-10, with 2-4 Newton-chord steps after the
+// refactorisation: theta1 within 3%); Newton steps of the initial
+// restoration.
 constexpr int kRetractionSteps = 10;
 // Then up to this many refactorisations at the trial point (Newton).
 constexpr int kRetractionNewton = 1;
