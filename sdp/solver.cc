@@ -28,6 +28,7 @@
 #include "sdp/eigensolver.h"
 #include "sdp/internal/certificate.h"
 #include "sdp/internal/clock.h"
+#include "sdp/internal/constrained_manifold.h"
 #include "sdp/internal/dual_correction.h"
 #include "sdp/internal/format.h"
 #include "sdp/internal/gradient_polish.h"
@@ -100,6 +101,9 @@ constexpr int kRestoreSteps = 3;
 // ... tried only while lambda_min >= kPolishFactor * (-tol) (hinf1, hinf2:
 // -2.5 tol), at most kMaxFailedPolishes times per staircase level.
 constexpr double kPolishFactor = 10.0;
+// Penalty (scaled units) of the augmented Lagrangian after a LICQ fallback
+// from the manifold (SolveRun::ManifoldIteration).
+constexpr double kFallbackPenalty = 1000.0;
 constexpr int kMaxFailedPolishes = 2;
 
 // Initial rank of a block whose rows are all in identity groups of size
@@ -154,7 +158,8 @@ class SolveRun {
         t0_(Clock::now()),
         lbfgs_(model_, options.lbfgs_memory),
         trust_region_(model_, TrustRegionSettings(options)),
-        kkt_(model_, options.verbosity) {}
+        kkt_(model_, options.verbosity),
+        constrained_(model_) {}
 
   void Run();
 
@@ -175,6 +180,14 @@ class SolveRun {
   Step RunLevel();
   Step OuterIteration(int outer, double* prev_infeas,
                       Solver::LevelSummary* level);
+  // The same with every constraint on the manifold (Sec. 3.4): a trust
+  // region on {Y : A(Y Y^T) = b} to the level's tolerance, its
+  // least-squares multipliers, the certificate. Falls back to the
+  // augmented Lagrangian (manifold_ = false) when LICQ fails.
+  Step ManifoldIteration(int budget, Solver::LevelSummary* level);
+  // Whether the solve starts on the manifold path (Options::
+  // constraint_method, the structure and the automatic rule).
+  bool UseManifold() const;
   // Newton-KKT polish (docs/sdp_solver.md Sec. 3.2) at the current ALM
   // iterate when it is close enough; true when it converged (and was
   // adopted), with *y_alt the least-squares multipliers.
@@ -265,6 +278,8 @@ class SolveRun {
   LbfgsSolver lbfgs_;
   TrustRegionSolver trust_region_;
   KktNewtonSolver kkt_;
+  internal::ConstrainedManifoldSolver constrained_;
+  bool manifold_ = false;  // the constraints are on the manifold now
   InnerSolver* inner_ = nullptr;
   MinEigenOptions eig_options_;
 
@@ -495,6 +510,8 @@ void SolveRun::PrepareLoop() {
                             : static_cast<InnerSolver*>(&lbfgs_);
   cert_tol_ = options_.certificate_tolerance * (1.0 + model_.c_max());
   grad_tol_level_ = options_.gradient_tolerance;
+  manifold_ = UseManifold();
+  summary_->constraints_on_manifold = manifold_;
 }
 
 bool SolveRun::CIsPsd() {
@@ -561,6 +578,12 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
     message_ = budget <= 0 ? "iteration limit reached" : "time limit reached";
     done_ = true;
     return Step::kStop;
+  }
+  if (manifold_) {
+    const Step step = ManifoldIteration(budget, level);
+    if (manifold_ || step != Step::kContinue) return step;
+    // LICQ failed: this outer iteration continues with the augmented
+    // Lagrangian from the last point on the manifold.
   }
   const double tol = model_.num_alm() == 0
                          ? grad_tol_level_
@@ -635,6 +658,55 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
   *prev_infeas = infeas_;
   inner_tol_ = std::max(grad_tol_level_, std::min(inner_tol_, 0.1 * infeas_));
   return Step::kContinue;
+}
+
+bool SolveRun::UseManifold() const {
+  if (options_.constraint_method == ConstraintMethod::kAugmentedLagrangian ||
+      !internal::ConstraintProjector::Applicable(model_))
+    return false;
+  if (options_.constraint_method == ConstraintMethod::kManifold) return true;
+  return model_.num_alm() <= options_.manifold_max_constraints;
+}
+
+Step SolveRun::ManifoldIteration(int budget, Solver::LevelSummary* level) {
+  Eigen::VectorXd y = y_;
+  const internal::ConstrainedResult cr =
+      constrained_.Minimize(&x_, &y, grad_tol_level_, budget, deadline_);
+  cert_current_ = false;
+  summary_->inner_iterations += cr.iterations;
+  level->inner_iterations += cr.iterations;
+  if (y.size() == model_.num_alm() && y.allFinite()) y_ = y;
+  UpdatePrimal();
+  if (options_.verbosity >= 2) {
+    LOG(INFO) << "  manifold: obj "
+              << primal_ * model_.c_scale() * model_.sense() << " infeas "
+              << infeas_ << " |grad| " << cr.gradient_norm << " steps "
+              << cr.iterations << " cg " << constrained_.cg_iterations()
+              << " factorizations " << constrained_.factorizations()
+              << (cr.licq_failed ? " LICQ failed" : "");
+  }
+  if (cr.licq_failed) {
+    manifold_ = false;
+    summary_->manifold_fallback = true;
+    // After progress on M the point is feasible and y accurate: the ALM
+    // starts at a large penalty (theta1, seeds 1-5: 414-701 CG steps in 9
+    // outer iterations at the initial sigma = 10, 220-239 in 4 at 1000, 217-268
+    // in 3 at 3000). A failure at the first point keeps the ALM path as is.
+    if (cr.iterations > 0) sigma_ = std::max(sigma_, kFallbackPenalty);
+    // The Newton-KKT polish assumes LICQ, which has just failed; after a
+    // fallback it converged at optimal points whose least-squares
+    // multipliers did not certify, and its dense steps were dearer than the
+    // ALM's (12 random theta graphs, n = 20-60, m <= 200, docs/sdp_solver.md
+    // Sec. 7.6: geometric mean of the time against the ALM alone 0.49 with
+    // the polish, 0.20 without; truss3 13.7 -> 15 ms CPU).
+    if (cr.iterations > 0) kkt_off_ = true;
+    return Step::kContinue;
+  }
+  ++summary_->outer_iterations;
+  ++level->outer_iterations;
+  if (!(infeas_ <= options_.feasibility_tolerance)) return Step::kContinue;
+  return CheckCertificate(grad_tol_level_, cr.converged, false,
+                          Eigen::VectorXd());
 }
 
 bool SolveRun::TryKktPolish(bool trivially_certified, Eigen::VectorXd* y_alt) {
@@ -1050,6 +1122,7 @@ bool SolveRun::EscapeSaddle() {
   cert_current_ = false;
   grad_tol_level_ = options_.gradient_tolerance;
   trust_region_.ResetRadius();
+  constrained_.ResetRadius();
   kkt_next_try_ = options_.kkt_newton_infeasibility;
   early_hits_ = 0;
   failed_polishes_ = 0;
@@ -1093,7 +1166,8 @@ void SolveRun::FillSummary() {
   for (const Block& b : model_.blocks())
     summary_->final_ranks.push_back(b.rank);
   summary_->certificate_time_seconds = certificate_time_;
-  summary_->cg_iterations = trust_region_.cg_iterations();
+  summary_->cg_iterations =
+      trust_region_.cg_iterations() + constrained_.cg_iterations();
 }
 
 void SolveRun::UserSolution(const Eigen::VectorXd& x, Solution* out) const {

@@ -1,0 +1,460 @@
+#include "sdp/internal/constrained_manifold.h"
+
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace ceres_ik {
+namespace sdp {
+namespace internal {
+
+namespace {
+
+// rho regularisation of the trust region (the f round-off near the optimum).
+constexpr double kRhoRegularization = 1e3;
+// Relative CG residual floor (theta2: 17909 CG steps without, 305 with).
+constexpr double kCgFloor = 0.1;
+// Most CG steps per trust-region step.
+constexpr int kMaxCgSteps = 500;
+// Pivot ratio of G (min / max of the LDL^T pivots of K = J J^T and
+// 1 - q^T K^{-1} q, or the squared Cholesky pivots of a dense G: an
+// estimate of lambda_min / lambda_max) below which LICQ counts as failing:
+// the solver hands over to the augmented Lagrangian. theta1, whose optimum
+// violates LICQ (21 of 50 diagonal entries of X vanish there, and with them
+// the gradients of the edge constraints between them), median solve
+// 10.9 / 9.2 / 8.6 / 8.5 / 9.2 / 9.4 ms for 1e-2 / 3e-3 / 1e-3 / 3e-4 /
+// 1e-4 / 1e-5 (docs/sdp_solver.md Sec. 3.4; 58 ms without a hand-off).
+constexpr double kLicqRatio = 1e-3;
+// Feasibility target of the restoration (scaled ||h||, times 1 + ||b||).
+constexpr double kFeasibility = 1e-13;
+constexpr double kAcceptFeasibility = 1e-10;
+// Chord steps of the retraction (3-10, with 2-4 Newton-chord steps after the
+// refactorisation: theta1 within 3%); Newton steps of the initial
+// restoration.
+constexpr int kRetractionSteps = 10;
+// Then up to this many refactorisations at the trial point (Newton).
+constexpr int kRetractionNewton = 1;
+constexpr int kRestorationSteps = 30;
+
+// The Frobenius-sphere group of block b (or null): Applicable allows at most
+// one group per block, and only a trace group.
+const Group* TraceGroup(const Block& b) {
+  return b.groups.empty() ? nullptr : &b.groups[0];
+}
+
+}  // namespace
+
+bool ConstraintProjector::Applicable(const Model& model) {
+  if (model.num_alm() == 0 || model.num_alm() > kMaxManifoldConstraints ||
+      model.num_boundary() > 0)
+    return false;
+  for (const Block& b : model.blocks()) {
+    if (b.lin.size() > 0) return false;
+    if (b.groups.size() > 1) return false;
+    if (b.groups.size() == 1 && !b.groups[0].trace) return false;
+  }
+  return true;
+}
+
+double ConstraintProjector::Residual(const Eigen::VectorXd& x,
+                                     Eigen::VectorXd* h) const {
+  double obj;
+  model_.Forward(x, &obj, h);
+  *h -= model_.b();
+  const double r = h->norm();
+  return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
+void ConstraintProjector::BuildStructure() {
+  structure_.assign(model_.num_blocks(), BlockStructure());
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    BlockStructure& st = structure_[k];
+    // Distinct constraints per row of Y_k (the rows of J restricted to Y_a).
+    std::vector<std::vector<int>> row_cons(b.n);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        row_cons[b.prow[p]].push_back(b.cidx[q]);
+        row_cons[b.pcol[p]].push_back(b.cidx[q]);
+      }
+    }
+    st.row_start.assign(b.n + 1, 0);
+    for (int a = 0; a < b.n; ++a) {
+      std::sort(row_cons[a].begin(), row_cons[a].end());
+      row_cons[a].erase(std::unique(row_cons[a].begin(), row_cons[a].end()),
+                        row_cons[a].end());
+      st.row_start[a + 1] = st.row_start[a] + row_cons[a].size();
+      st.slot_cons.insert(st.slot_cons.end(), row_cons[a].begin(),
+                          row_cons[a].end());
+    }
+    const auto slot = [&](int a, int i) {
+      const auto it =
+          std::lower_bound(row_cons[a].begin(), row_cons[a].end(), i);
+      return st.row_start[a] + static_cast<int>(it - row_cons[a].begin());
+    };
+    st.slot_r.resize(b.cval.size());
+    st.slot_c.resize(b.cval.size());
+    for (int p = 0; p < np; ++p) {
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        st.slot_r[q] = slot(b.prow[p], b.cidx[q]);
+        st.slot_c[q] = slot(b.pcol[p], b.cidx[q]);
+      }
+    }
+  }
+}
+
+void ConstraintProjector::BuildSparsePattern() {
+  const int m = model_.num_alm();
+  int trace_blocks = 0;
+  for (const Block& b : model_.blocks())
+    trace_blocks += TraceGroup(b) != nullptr && !b.cidx.empty();
+  sparse_ = trace_blocks <= 1;
+  if (!sparse_) return;
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (b.cidx.empty()) continue;
+    const BlockStructure& st = structure_[k];
+    for (int a = 0; a < b.n; ++a)
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+        for (int t = s; t < st.row_start[a + 1]; ++t) {
+          const int i = st.slot_cons[s], j = st.slot_cons[t];
+          trip.emplace_back(std::max(i, j), std::min(i, j), 0.0);
+        }
+  }
+  for (int i = 0; i < m; ++i) trip.emplace_back(i, i, 0.0);
+  k_.resize(m, m);
+  k_.setFromTriplets(trip.begin(), trip.end());
+  k_.makeCompressed();
+  // Value index of every accumulated pair, in the order of Factorize.
+  pair_index_.clear();
+  const auto index = [&](int r, int c) {
+    const int* begin = k_.innerIndexPtr() + k_.outerIndexPtr()[c];
+    const int* end = k_.innerIndexPtr() + k_.outerIndexPtr()[c + 1];
+    return static_cast<int>(std::lower_bound(begin, end, r) -
+                            k_.innerIndexPtr());
+  };
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (b.cidx.empty()) continue;
+    const BlockStructure& st = structure_[k];
+    for (int a = 0; a < b.n; ++a)
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+        for (int t = s; t < st.row_start[a + 1]; ++t) {
+          const int i = st.slot_cons[s], j = st.slot_cons[t];
+          pair_index_.push_back(index(std::max(i, j), std::min(i, j)));
+        }
+  }
+  ldlt_.analyzePattern(k_);
+}
+
+bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
+                                    double min_ratio) {
+  const int m = model_.num_alm();
+  if (structure_.empty()) {
+    BuildStructure();
+    BuildSparsePattern();
+  }
+  // K = J J^T accumulated row by row of Y: with V_a the rows of J on Y_a
+  // (one per constraint touching row a), J J^T = sum_a V_a V_a^T; then
+  // G = K - q q^T on a trace sphere. Sparse: K's lower triangle in k_
+  // (sparse LDL^T, G^{-1} by Sherman-Morrison); dense: G in g_.
+  if (sparse_) {
+    std::fill(k_.valuePtr(), k_.valuePtr() + k_.nonZeros(), 0.0);
+  } else {
+    g_.setZero(m, m);
+  }
+  has_q_ = false;
+  size_t pair = 0;
+  for (int k = 0; k < model_.num_blocks(); ++k) {
+    const Block& b = model_.block(k);
+    if (b.cidx.empty()) continue;
+    const BlockStructure& st = structure_[k];
+    const auto Yk = model_.Y(x, k);
+    v_.setZero(st.slot_cons.size(), b.rank);
+    const int np = static_cast<int>(b.prow.size());
+    for (int p = 0; p < np; ++p) {
+      const int r = b.prow[p], c = b.pcol[p];
+      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
+        const double v = 2.0 * b.cval[q];
+        v_.row(st.slot_r[q]) += v * Yk.row(c);
+        if (r != c) v_.row(st.slot_c[q]) += v * Yk.row(r);
+      }
+    }
+    double* kv = sparse_ ? k_.valuePtr() : nullptr;
+    for (int a = 0; a < b.n; ++a) {
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s) {
+        const int i = st.slot_cons[s];
+        for (int t = s; t < st.row_start[a + 1]; ++t, ++pair) {
+          const double d = v_.row(s).dot(v_.row(t));
+          if (sparse_) {
+            kv[pair_index_[pair]] += d;  // slots of a row: distinct rows of G
+            continue;
+          }
+          g_(i, st.slot_cons[t]) += d;
+          if (t != s) g_(st.slot_cons[t], i) += d;
+        }
+      }
+    }
+    // Frobenius sphere: P_b = I - u u^T on the block, u = Y / |Y|, so
+    // G = K - (J u)(J u)^T.
+    if (TraceGroup(b) == nullptr) continue;
+    const double norm = std::max(1e-300, Yk.norm());
+    q_.setZero(m);
+    for (int a = 0; a < b.n; ++a)
+      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+        q_(st.slot_cons[s]) += v_.row(s).dot(Yk.row(a)) / norm;
+    if (sparse_) {
+      has_q_ = true;
+    } else {
+      g_.noalias() -= q_ * q_.transpose();
+    }
+  }
+  pivot_ratio_ = 0.0;
+  if (sparse_) {
+    ldlt_.factorize(k_);
+    if (ldlt_.info() != Eigen::Success) return false;
+    const Eigen::VectorXd& d = ldlt_.vectorD();
+    if (!(d.minCoeff() > 0.0)) return false;
+    pivot_ratio_ = d.minCoeff() / d.maxCoeff();
+    if (has_q_) {
+      // G = K - q q^T is positive definite iff 1 - q^T K^{-1} q > 0; that
+      // fraction also bounds how much of K's curvature G keeps along q.
+      kq_ = ldlt_.solve(q_);
+      smw_ = 1.0 - q_.dot(kq_);
+      pivot_ratio_ = std::min(pivot_ratio_, smw_);
+    }
+  } else {
+    llt_.compute(g_);
+    if (llt_.info() != Eigen::Success) return false;
+    const Eigen::VectorXd piv = llt_.matrixLLT().diagonal().cwiseAbs2();
+    pivot_ratio_ = piv.minCoeff() / std::max(1e-300, piv.maxCoeff());
+  }
+  return std::isfinite(pivot_ratio_) && pivot_ratio_ >= min_ratio;
+}
+
+void ConstraintProjector::Solve(const Eigen::VectorXd& rhs,
+                                Eigen::VectorXd* z) const {
+  if (!sparse_) {
+    *z = llt_.solve(rhs);
+    return;
+  }
+  *z = ldlt_.solve(rhs);
+  if (has_q_) *z += kq_ * (q_.dot(*z) / smw_);
+}
+
+void ConstraintProjector::Project(const Eigen::VectorXd& x,
+                                  Eigen::VectorXd* v) {
+  model_.LinearizedA(x, *v, &z_);
+  Solve(z_, &w_);
+  t_.setZero(model_.num_vars());
+  model_.ApplyConstraints(x, w_, &t_);
+  model_.Project(x, &t_);
+  *v -= t_;
+}
+
+void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
+                                      const Eigen::VectorXd& g,
+                                      Eigen::VectorXd* y) {
+  model_.LinearizedA(x, g, &z_);
+  // LinearizedA gives J g = 2 <A_i Y, g>, i.e. <grad h_i, g>.
+  Solve(z_, y);
+}
+
+double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
+                                    int steps) {
+  Eigen::VectorXd h;
+  double res = Residual(*xt, &h);
+  for (int s = 0; s < steps && res > tol; ++s) {
+    Solve(h, &w_);
+    t_.setZero(model_.num_vars());
+    model_.ApplyConstraints(*xt, w_, &t_);
+    model_.Project(*xt, &t_);
+    x_try_ = *xt - t_;
+    model_.Retract(&x_try_);
+    Eigen::VectorXd h_try;
+    const double r = Residual(x_try_, &h_try);
+    if (!(r < res)) break;  // round-off floor or divergence: keep the best
+    xt->swap(x_try_);
+    h.swap(h_try);
+    res = r;
+  }
+  return res;
+}
+
+bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x) {
+  ++factorizations_;
+  if (!projector_.Factorize(x, kLicqRatio)) return false;
+  Eigen::VectorXd h;
+  double obj;
+  model_.Forward(x, &obj, &h);
+  f_ = obj;
+  const int m = model_.num_alm();
+  egrad_.setZero(model_.num_vars());
+  model_.Backward(x, Eigen::VectorXd::Zero(m), &egrad_);  // 2 C Y
+  model_.Project(x, &egrad_);
+  projector_.Multipliers(x, egrad_, &y_);
+  egrad_.setZero(model_.num_vars());
+  model_.Backward(x, y_, &egrad_);  // 2 (C - sum y_i A_i) Y
+  grad_ = egrad_;
+  model_.Project(x, &grad_);
+  projector_.Project(x, &grad_);
+  zero_res_.setZero(m);
+  hessian_.Linearize(x, y_, 0.0, zero_res_, egrad_);
+  return grad_.allFinite() && std::isfinite(f_);
+}
+
+void ConstrainedManifoldSolver::ApplyHessian(const Eigen::VectorXd& x,
+                                             const Eigen::VectorXd& u,
+                                             Eigen::VectorXd* out) {
+  hessian_.Apply(u, out);
+  projector_.Project(x, out);
+  ++cg_iterations_;
+}
+
+void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
+                                            Eigen::VectorXd* eta,
+                                            Eigen::VectorXd* heta) {
+  const int nv = model_.num_vars();
+  eta->setZero(nv);
+  heta->setZero(nv);
+  r_ = grad_;
+  d_ = -r_;
+  const double g0 = r_.norm();
+  const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
+  double rr = r_.squaredNorm();
+  const int cap = std::min(kMaxCgSteps, nv);
+  const auto to_boundary = [&](const Eigen::VectorXd& d,
+                               const Eigen::VectorXd& hd) {
+    // tau >= 0 with |eta + tau d| = radius.
+    const double ed = eta->dot(d), dd = d.squaredNorm(),
+                 ee = eta->squaredNorm();
+    const double tau =
+        (-ed +
+         std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
+        std::max(1e-300, dd);
+    *eta += tau * d;
+    *heta += tau * hd;
+  };
+  for (int j = 0; j < cap; ++j) {
+    ApplyHessian(x, d_, &hd_);
+    const double dhd = d_.dot(hd_);
+    if (!(dhd > 0.0)) {
+      to_boundary(d_, hd_);
+      return;
+    }
+    const double alpha = rr / dhd;
+    if ((*eta + alpha * d_).norm() >= radius_) {
+      to_boundary(d_, hd_);
+      return;
+    }
+    *eta += alpha * d_;
+    *heta += alpha * hd_;
+    r_ += alpha * hd_;
+    const double rr_new = r_.squaredNorm();
+    if (std::sqrt(rr_new) <= target) return;
+    d_ = -r_ + (rr_new / rr) * d_;
+    rr = rr_new;
+  }
+}
+
+ConstrainedResult ConstrainedManifoldSolver::Minimize(
+    Eigen::VectorXd* x, Eigen::VectorXd* y, double tolerance,
+    int max_iterations, Clock::time_point deadline) {
+  ConstrainedResult res;
+  const double feas = kFeasibility * (1.0 + model_.b().norm());
+  // A trial point is kept with a residual up to this (its f corrected by
+  // -y^T h); the restoration aims at feas.
+  const double accept_feas = kAcceptFeasibility * (1.0 + model_.b().norm());
+  // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
+  {
+    Eigen::VectorXd xt = *x, h;
+    double r = projector_.Residual(xt, &h);
+    for (int s = 0; s < kRestorationSteps && r > feas; ++s) {
+      ++factorizations_;
+      if (!projector_.Factorize(xt, kLicqRatio)) {
+        res.licq_failed = true;
+        return res;
+      }
+      const double prev = r;
+      r = projector_.Restore(&xt, feas, 1);
+      if (!(r < prev) && r > 1e3 * feas) {
+        res.licq_failed = true;
+        return res;
+      }
+    }
+    if (r > feas) {
+      res.licq_failed = true;
+      return res;
+    }
+    x->swap(xt);
+  }
+  if (!Linearize(*x)) {
+    res.licq_failed = true;
+    return res;
+  }
+  *y = y_;
+  const double xnorm = x->norm();
+  const double max_radius = 2.0 * xnorm;
+  if (!(radius_ > 0.0)) radius_ = 0.2 * xnorm;
+  radius_ = std::max(radius_, 1e-8 * xnorm);
+  Eigen::VectorXd eta, heta, xt, h;
+  double gnorm = grad_.norm();
+  while (true) {
+    res.gradient_norm = gnorm;
+    if (gnorm <= tolerance) {
+      res.converged = true;
+      break;
+    }
+    if (res.iterations >= max_iterations || Clock::now() > deadline) break;
+    if (radius_ < 1e-14 * xnorm) break;
+    ++res.iterations;
+    TruncatedCg(*x, &eta, &heta);
+    const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
+    xt = *x + eta;
+    model_.Retract(&xt);
+    double r = projector_.Restore(&xt, feas, kRetractionSteps);
+    for (int s = 0;
+         s < kRetractionNewton && std::isfinite(r) && r > accept_feas; ++s) {
+      ++factorizations_;
+      if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
+      r = trial_projector_.Restore(&xt, feas, 2);
+    }
+    double rho = -std::numeric_limits<double>::infinity();
+    double ft = 0.0;
+    if (r <= accept_feas) {
+      // f - y^T h: f at the nearest point of M to second order, so that a
+      // residual at the round-off floor of the restoration does not spoil rho.
+      model_.Forward(xt, &ft, &h);
+      h -= model_.b();
+      ft -= y_.dot(h);
+      const double delta = kRhoRegularization *
+                           std::numeric_limits<double>::epsilon() *
+                           std::max(1.0, std::fabs(f_));
+      rho = (f_ - ft + delta) / (mdec + delta);
+    }
+    const bool accept = rho > 0.1;
+    if (rho < 0.25) {
+      radius_ *= 0.25;
+    } else if (rho > 0.75 && eta.norm() >= 0.99 * radius_) {
+      radius_ = std::min(2.0 * radius_, max_radius);
+    }
+    if (!accept) continue;
+    if (!Linearize(xt)) {
+      // LICQ fails at the new point: stop at the last good one.
+      res.licq_failed = true;
+      break;
+    }
+    x->swap(xt);
+    *y = y_;
+    gnorm = grad_.norm();
+  }
+  return res;
+}
+
+}  // namespace internal
+}  // namespace sdp
+}  // namespace ceres_ik
