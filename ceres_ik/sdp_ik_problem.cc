@@ -172,7 +172,9 @@ class Refiner {
         observations_(observations),
         options_(options),
         scale2_(length_scale_mm * length_scale_mm),
-        summary_(summary) {
+        summary_(summary),
+        bounded_first_(static_cast<int>(observations.joints.size()) ==
+                       skeleton.num_joints()) {
     hard_.limit_weight = options.limit_weight;
     hard_.hard_limits = true;
     hard_.max_iterations = options.max_refinement_iterations;
@@ -188,26 +190,28 @@ class Refiner {
   }
 
   // Refines `start` and records its refined cost in
-  // summary->candidates[index]. First path: Levenberg-Marquardt on eq. (16)
-  // with the limit penalty raised in three steps (continuation), then the
-  // pose wrapped into the limits and polished with the angles bounded.
-  // Second path, when the first misses the certificate by more than a
-  // thousandth of its tolerance: bounded LM from `start`; the better is
-  // kept. Bounded LM alone (Ceres' projected steps) stalls where a limit
-  // is active: from rounded hand-end iterates it stopped at 1-37 mm on
-  // "parameter tolerance" where the penalty path reached 1e-10 mm, and the
-  // continuation keeps the penalty path from ending outside the limits, 0.3
-  // mm away, which the clamp would undo (docs/sdp_ik.md Sec. 5).
+  // summary->candidates[index]. Two paths: the penalty path
+  // (Levenberg-Marquardt on eq. (16) with the limit penalty raised in three
+  // steps, then the pose wrapped into the limits and polished with the
+  // angles bounded) and the bounded path (LM with the angles bounded from
+  // `start`). The second runs only when the first misses the certificate by
+  // more than a thousandth of its tolerance; the better is kept. Penalty
+  // first, unless every joint is observed: bounded LM alone (Ceres'
+  // projected steps) stalls where a limit is active (from rounded hand-end
+  // iterates it stopped at 1-37 mm on "parameter tolerance" where the
+  // penalty path reached 1e-10 mm), and the continuation keeps the penalty
+  // path from ending outside the limits, 0.3 mm away, which the clamp would
+  // undo; with every joint observed the bounded path is as good and cheaper
+  // (noise-free hand -23% instructions, body equal; docs/sdp_ik.md Sec. 5).
   // Returns the refined pose's f (mm^2).
   double Refine(const Pose& start, size_t index) {
-    Pose candidate = PenaltyPath(start);
-    double f = ObjectiveF(skeleton_, observations_, candidate);
+    Pose candidate = start;
+    double f =
+        bounded_first_ ? BoundedPath(&candidate) : PenaltyPath(&candidate);
     if (!WithinGap(f, 1e-3)) {
       Pose second = start;
-      LocalIkSolver::Summary local_summary;
-      LocalIkSolver::Solve(hard_, skeleton_, observations_, &second,
-                           &local_summary);
-      const double f_second = ObjectiveF(skeleton_, observations_, second);
+      const double f_second =
+          bounded_first_ ? PenaltyPath(&second) : BoundedPath(&second);
       if (f_second < f) {
         candidate = second;
         f = f_second;
@@ -250,7 +254,15 @@ class Refiner {
            MaxLimitViolation(skeleton_, pose) <= kRoundOffRad;
   }
 
-  Pose PenaltyPath(Pose pose) const {
+  // Refine's two paths; each refines *pose in place and returns its f.
+  double BoundedPath(Pose* pose) const {
+    LocalIkSolver::Summary local_summary;
+    LocalIkSolver::Solve(hard_, skeleton_, observations_, pose, &local_summary);
+    return ObjectiveF(skeleton_, observations_, *pose);
+  }
+
+  double PenaltyPath(Pose* pose_inout) const {
+    Pose& pose = *pose_inout;
     LocalIkSolver::Summary local_summary;
     LocalIkSolver::Options soft = soft_;
     for (int step = 0; step < 3; ++step) {
@@ -262,14 +274,12 @@ class Refiner {
       // three extra solves were half of SDP-IK's time on noise-free hands).
       if (ConvergedInsideLimits(pose, local_summary)) {
         WrapPoseIntoLimits(skeleton_, &pose);  // Round-off outside.
-        return pose;
+        return ObjectiveF(skeleton_, observations_, pose);
       }
       soft.limit_weight *= 100.0;
     }
     WrapPoseIntoLimits(skeleton_, &pose);
-    LocalIkSolver::Solve(hard_, skeleton_, observations_, &pose,
-                         &local_summary);
-    return pose;
+    return BoundedPath(&pose);
   }
 
   const Skeleton& skeleton_;
@@ -277,6 +287,8 @@ class Refiner {
   const SdpIkProblem::Options& options_;
   const double scale2_;
   SdpIkProblem::Summary* summary_;
+  // Every joint observed: the bounded path first (Refine).
+  const bool bounded_first_;
   LocalIkSolver::Options hard_;
   LocalIkSolver::Options soft_;
   double best_f_ = std::numeric_limits<double>::infinity();
