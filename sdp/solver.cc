@@ -665,7 +665,12 @@ bool SolveRun::UseManifold() const {
       !internal::ConstraintProjector::Applicable(model_))
     return false;
   if (options_.constraint_method == ConstraintMethod::kManifold) return true;
-  return model_.num_alm() <= options_.manifold_max_constraints;
+  // Identity groups (the IK relaxations' Stiefel rows) only when forced:
+  // on every IK export the restoration onto M ends where J P_b J^T is
+  // singular (the 4 x 4 rotation cut's Z = Y Y^T rank-deficient), so the
+  // solve hands over at the first point (docs/sdp_solver.md Sec. 7.7).
+  return model_.num_alm() <= options_.manifold_max_constraints &&
+         !internal::ConstraintProjector::HasIdentityGroups(model_);
 }
 
 Step SolveRun::ManifoldIteration(int budget, Solver::LevelSummary* level) {

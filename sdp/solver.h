@@ -68,12 +68,16 @@ enum class ConstraintMethod {
   // sphere, no other row groups, no a^T Y = 0, no boundary constraint) and
   // m <= manifold_max_constraints (each trust-region step factorises the
   // dense m x m Gram matrix: theta1, m = 103, 120 -> 20 ms; theta2,
-  // m = 497, 140 -> 237 ms), the augmented Lagrangian otherwise. The IK
-  // relaxations (Stiefel row groups) never qualify.
+  // m = 497, 140 -> 237 ms), the augmented Lagrangian otherwise. Blocks
+  // with identity groups (sphere rows, Stiefel groups: the IK relaxations)
+  // are supported by kManifold but not chosen here: the IK exports fail
+  // LICQ on M (docs/sdp_solver.md Sec. 7.7).
   kAutomatic,
   kAugmentedLagrangian,  // eq. (4): penalty and multiplier updates
   // All constraints on the factor manifold, {Y : A(Y Y^T) = b}, where the
-  // structure allows it (as kAutomatic without the size test, m <= 1000);
+  // structure allows it (free rows, identity groups of any size or one
+  // trace sphere per block, no a^T Y = 0, no boundary constraint,
+  // m <= 1000);
   // falls back to the augmented Lagrangian where J J^T is singular or
   // ill-conditioned (LICQ fails) at an iterate.
   kManifold,

@@ -38,10 +38,19 @@ constexpr int kRetractionSteps = 10;
 constexpr int kRetractionNewton = 1;
 constexpr int kRestorationSteps = 30;
 
-// The Frobenius-sphere group of block b (or null): Applicable allows at most
-// one group per block, and only a trace group.
+// The Frobenius-sphere group of block b (or null): Applicable allows a trace
+// group only as the block's one group.
 const Group* TraceGroup(const Block& b) {
-  return b.groups.empty() ? nullptr : &b.groups[0];
+  return b.groups.size() == 1 && b.groups[0].trace ? &b.groups[0] : nullptr;
+}
+
+// V -= sym(V Y^T) Y / t (the tangent projection of an identity group).
+template <typename Square, typename Rows>
+void ProjectRows(const Rows& Y, double inv_t, Eigen::Map<RowMatrix> V) {
+  Square M(Y.rows(), Y.rows());
+  M.noalias() = V * Y.transpose();
+  const Square sym = (0.5 * inv_t) * (M + M.transpose());
+  V.noalias() -= sym * Y;
 }
 
 }  // namespace
@@ -52,10 +61,18 @@ bool ConstraintProjector::Applicable(const Model& model) {
     return false;
   for (const Block& b : model.blocks()) {
     if (b.lin.size() > 0) return false;
-    if (b.groups.size() > 1) return false;
-    if (b.groups.size() == 1 && !b.groups[0].trace) return false;
+    // A trace group covers the whole block: only alone.
+    for (const Group& g : b.groups)
+      if (g.trace && b.groups.size() > 1) return false;
   }
   return true;
+}
+
+bool ConstraintProjector::HasIdentityGroups(const Model& model) {
+  for (const Block& b : model.blocks())
+    for (const Group& g : b.groups)
+      if (!g.trace) return true;
+  return false;
 }
 
 double ConstraintProjector::Residual(const Eigen::VectorXd& x,
@@ -103,6 +120,35 @@ void ConstraintProjector::BuildStructure() {
         st.slot_c[q] = slot(b.pcol[p], b.cidx[q]);
       }
     }
+    // Units: identity groups (not a trace group: its block is handled row
+    // by row plus the rank-one correction), and single rows.
+    st.unit_row.assign(1, 0);
+    st.unit_start.assign(1, 0);
+    st.unit_cons.clear();
+    st.unit_group.clear();
+    st.unit_scale.clear();
+    st.slot_pos.assign(st.slot_cons.size(), 0);
+    const bool trace_block = TraceGroup(b) != nullptr;
+    for (int a = 0; a < b.n;) {
+      const int gi = trace_block ? -1 : b.row_group[a];
+      const int end = gi >= 0 ? b.groups[gi].start + b.groups[gi].size : a + 1;
+      std::vector<int> cons;
+      for (int r = a; r < end; ++r)
+        cons.insert(cons.end(), row_cons[r].begin(), row_cons[r].end());
+      std::sort(cons.begin(), cons.end());
+      cons.erase(std::unique(cons.begin(), cons.end()), cons.end());
+      for (int r = a; r < end; ++r)
+        for (int s = st.row_start[r]; s < st.row_start[r + 1]; ++s)
+          st.slot_pos[s] = static_cast<int>(
+              std::lower_bound(cons.begin(), cons.end(), st.slot_cons[s]) -
+              cons.begin());
+      st.unit_cons.insert(st.unit_cons.end(), cons.begin(), cons.end());
+      st.unit_start.push_back(static_cast<int>(st.unit_cons.size()));
+      st.unit_row.push_back(end);
+      st.unit_group.push_back(gi >= 0);
+      st.unit_scale.push_back(gi >= 0 ? b.groups[gi].scale : 1.0);
+      a = end;
+    }
   }
 }
 
@@ -118,10 +164,10 @@ void ConstraintProjector::BuildSparsePattern() {
     const Block& b = model_.block(k);
     if (b.cidx.empty()) continue;
     const BlockStructure& st = structure_[k];
-    for (int a = 0; a < b.n; ++a)
-      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
-        for (int t = s; t < st.row_start[a + 1]; ++t) {
-          const int i = st.slot_cons[s], j = st.slot_cons[t];
+    for (size_t u = 0; u + 1 < st.unit_start.size(); ++u)
+      for (int s = st.unit_start[u]; s < st.unit_start[u + 1]; ++s)
+        for (int t = s; t < st.unit_start[u + 1]; ++t) {
+          const int i = st.unit_cons[s], j = st.unit_cons[t];
           trip.emplace_back(std::max(i, j), std::min(i, j), 0.0);
         }
   }
@@ -141,10 +187,10 @@ void ConstraintProjector::BuildSparsePattern() {
     const Block& b = model_.block(k);
     if (b.cidx.empty()) continue;
     const BlockStructure& st = structure_[k];
-    for (int a = 0; a < b.n; ++a)
-      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
-        for (int t = s; t < st.row_start[a + 1]; ++t) {
-          const int i = st.slot_cons[s], j = st.slot_cons[t];
+    for (size_t u = 0; u + 1 < st.unit_start.size(); ++u)
+      for (int s = st.unit_start[u]; s < st.unit_start[u + 1]; ++s)
+        for (int t = s; t < st.unit_start[u + 1]; ++t) {
+          const int i = st.unit_cons[s], j = st.unit_cons[t];
           pair_index_.push_back(index(std::max(i, j), std::min(i, j)));
         }
   }
@@ -158,9 +204,11 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
     BuildStructure();
     BuildSparsePattern();
   }
-  // K = J J^T accumulated row by row of Y: with V_a the rows of J on Y_a
-  // (one per constraint touching row a), J J^T = sum_a V_a V_a^T; then
-  // G = K - q q^T on a trace sphere. Sparse: K's lower triangle in k_
+  // K = J P_b J^T accumulated unit by unit (BlockStructure): with V_a the
+  // rows of J on Y_a (one per constraint touching row a), a single row adds
+  // V_a V_a^T and an identity group I adds Z_I Z_I^T (Z_I: the group's
+  // rows of J, projected onto its tangent space); then G = K - q q^T on a
+  // trace sphere. Sparse: K's lower triangle in k_
   // (sparse LDL^T, G^{-1} by Sherman-Morrison); dense: G in g_.
   if (sparse_) {
     std::fill(k_.valuePtr(), k_.valuePtr() + k_.nonZeros(), 0.0);
@@ -185,17 +233,46 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
       }
     }
     double* kv = sparse_ ? k_.valuePtr() : nullptr;
-    for (int a = 0; a < b.n; ++a) {
-      for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s) {
-        const int i = st.slot_cons[s];
-        for (int t = s; t < st.row_start[a + 1]; ++t, ++pair) {
-          const double d = v_.row(s).dot(v_.row(t));
+    const int r = b.rank;
+    for (size_t u = 0; u + 1 < st.unit_start.size(); ++u) {
+      const int c0 = st.unit_start[u], nc = st.unit_start[u + 1] - c0;
+      const int a0 = st.unit_row[u], na = st.unit_row[u + 1] - a0;
+      if (st.unit_group[u]) {
+        // Z: row l = vec(P_b(J_l restricted to Y_I)), P_b(V) = V -
+        // sym(V Y_I^T) Y_I / t; the group's part of G is Z Z^T.
+        zu_.setZero(nc, na * r);
+        for (int a = a0; a < a0 + na; ++a)
+          for (int s = st.row_start[a]; s < st.row_start[a + 1]; ++s)
+            zu_.row(st.slot_pos[s]).segment((a - a0) * r, r) = v_.row(s);
+        const auto YI = Yk.middleRows(a0, na);
+        const double inv_t = 1.0 / st.unit_scale[u];
+        for (int l = 0; l < nc; ++l) {
+          Eigen::Map<RowMatrix> V(zu_.row(l).data(), na, r);
+          if (na <= kSmallGroup) {
+            ProjectRows<SmallMatrix>(YI, inv_t, V);
+          } else {
+            ProjectRows<Eigen::MatrixXd>(YI, inv_t, V);
+          }
+        }
+        gu_.noalias() = zu_ * zu_.transpose();
+      } else {
+        // One row: its slots are the unit's constraints, in order.
+        gu_.resize(nc, nc);
+        for (int s = 0; s < nc; ++s)
+          for (int t = s; t < nc; ++t)
+            gu_(s, t) =
+                v_.row(st.row_start[a0] + s).dot(v_.row(st.row_start[a0] + t));
+      }
+      for (int s = 0; s < nc; ++s) {
+        const int i = st.unit_cons[c0 + s];
+        for (int t = s; t < nc; ++t, ++pair) {
+          const double d = gu_(s, t);
           if (sparse_) {
-            kv[pair_index_[pair]] += d;  // slots of a row: distinct rows of G
+            kv[pair_index_[pair]] += d;  // a unit's constraints are distinct
             continue;
           }
-          g_(i, st.slot_cons[t]) += d;
-          if (t != s) g_(st.slot_cons[t], i) += d;
+          g_(i, st.unit_cons[c0 + t]) += d;
+          if (t != s) g_(st.unit_cons[c0 + t], i) += d;
         }
       }
     }
@@ -281,6 +358,25 @@ double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
     xt->swap(x_try_);
     h.swap(h_try);
     res = r;
+  }
+  return res;
+}
+
+double ConstraintProjector::DampedRestore(Eigen::VectorXd* xt, double res) {
+  Eigen::VectorXd h;
+  Residual(*xt, &h);
+  Solve(h, &w_);
+  t_.setZero(model_.num_vars());
+  model_.ApplyConstraints(*xt, w_, &t_);
+  model_.Project(*xt, &t_);
+  for (double step = 0.5; step >= 1.0 / 1024.0; step *= 0.5) {
+    x_try_ = *xt - step * t_;
+    model_.Retract(&x_try_);
+    const double r = Residual(x_try_, &h);
+    if (r < res) {
+      xt->swap(x_try_);
+      return r;
+    }
   }
   return res;
 }
@@ -381,6 +477,9 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
       }
       const double prev = r;
       r = projector_.Restore(&xt, feas, 1);
+      // Far from M (IK relaxations from a random start: ||h|| ~ 1) the full
+      // step can overshoot; shorter ones before giving up.
+      if (!(r < prev) && r > 1e3 * feas) r = projector_.DampedRestore(&xt, r);
       if (!(r < prev) && r > 1e3 * feas) {
         res.licq_failed = true;
         return res;

@@ -19,9 +19,13 @@
 // Y <- R_b(Y - P_b J^T G^{-1} h) with G of the base point. No penalty, no
 // outer iterations; y is what the certificate uses.
 //
-// Supported blocks: free rows or one trace group (the Frobenius sphere, on
-// which P_b = I - y y^T, y = Y / |Y|, so G = J J^T - (J y)(J y)^T), no
-// linear constraint a^T Y = 0, no boundary constraint (Applicable).
+// Supported blocks: free rows, identity groups Y_I Y_I^T = t I of any size
+// (sphere rows, Stiefel groups; P_b(V_I) = V_I - sym(V_I Y_I^T) Y_I / t, so
+// G gains, per group, -sum <sym(V_i Y_I^T), sym(V_j Y_I^T)> / t and is
+// accumulated group by group as Z_I Z_I^T, Z_I the projected rows of J on
+// Y_I), or one trace group (the Frobenius sphere, on which P_b = I - u u^T,
+// u = Y / |Y|, so G = J J^T - (J u)(J u)^T); no linear constraint
+// a^T Y = 0, no boundary constraint (Applicable).
 #ifndef CERES_IK_SDP_INTERNAL_CONSTRAINED_MANIFOLD_H_
 #define CERES_IK_SDP_INTERNAL_CONSTRAINED_MANIFOLD_H_
 
@@ -48,6 +52,10 @@ class ConstraintProjector {
 
   // True when the structure of `model` is supported (see the file comment).
   static bool Applicable(const Model& model);
+  // True when some block has an identity group other than a trace group
+  // (sphere rows, Stiefel groups): supported, but not chosen automatically
+  // (the IK relaxations fail LICQ on M, docs/sdp_solver.md Sec. 3.4).
+  static bool HasIdentityGroups(const Model& model);
 
   // Forms and factorises G at x (on the base manifold). False when G is
   // singular or ill-conditioned: min pivot^2 < min_ratio * max diag
@@ -66,6 +74,11 @@ class ConstraintProjector {
   // the factor of the last Factorize, until ||h|| <= tol or `steps` steps;
   // returns ||h|| at exit (+inf if non-finite).
   double Restore(Eigen::VectorXd* xt, double tol, int steps);
+  // One Gauss-Newton step with the factor of the last Factorize (at *xt),
+  // shortened (1/2, 1/4, ..., 1/1024) until ||h|| falls below `res`, for a
+  // start far from M where the full step overshoots; returns ||h|| at exit
+  // (`res` and *xt unchanged when no length helps).
+  double DampedRestore(Eigen::VectorXd* xt, double res);
   // ||A(X) - b|| at x.
   double Residual(const Eigen::VectorXd& x, Eigen::VectorXd* h) const;
 
@@ -73,8 +86,16 @@ class ConstraintProjector {
   // Per block: the constraints touching each row a of Y_k (slots
   // row_start[a] .. row_start[a + 1] - 1, constraint slot_cons[s]) and, per
   // constraint entry q, the slots of its row and column ends.
+  // Units: the rows whose part of J J^T is accumulated together (an
+  // identity group, or one row: a free row or a row of a trace block);
+  // unit u spans rows unit_row[u] .. unit_row[u + 1] - 1, its distinct
+  // constraints unit_cons[unit_start[u] .. unit_start[u + 1] - 1], and
+  // slot_pos[s] is slot s's position in its unit's list.
   struct BlockStructure {
     std::vector<int> row_start, slot_cons, slot_r, slot_c;
+    std::vector<int> unit_row, unit_start, unit_cons, slot_pos;
+    std::vector<char> unit_group;  // the unit is an identity group
+    std::vector<double> unit_scale;
   };
   void BuildStructure();
   // The pattern of K = J J^T (lower triangle) and its symbolic LDL^T; dense
@@ -86,6 +107,8 @@ class ConstraintProjector {
   const Model& model_;
   std::vector<BlockStructure> structure_;
   RowMatrix v_;
+  RowMatrix zu_;        // one group unit's projected rows of J (Z)
+  Eigen::MatrixXd gu_;  // a unit's part of G (upper triangle)
   Eigen::VectorXd q_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   bool sparse_ = false;

@@ -2,6 +2,8 @@
 // docs/sdp_solver.md Sec. 3.4): the same certified optimum as the augmented
 // Lagrangian on SDPs with known values, the LICQ fallback, the automatic
 // rule, determinism and the option checks.
+#include "sdp/internal/constrained_manifold.h"
+
 #include <cmath>
 #include <random>
 #include <string>
@@ -9,7 +11,9 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "sdp/internal/model.h"
 #include "sdp/problem.h"
+#include "sdp/sdpa_io.h"
 #include "sdp/solver.h"
 
 namespace ceres_ik {
@@ -146,8 +150,8 @@ TEST(ConstrainedManifold, AutomaticRule) {
     EXPECT_EQ(summary.termination_type, TerminationType::kConvergence);
     EXPECT_FALSE(summary.constraints_on_manifold);
   }
-  // Identity sub-blocks (Stiefel rows, the IK relaxations) are not
-  // supported: the augmented Lagrangian even when the manifold is forced.
+  // Identity sub-blocks (Stiefel rows, the IK relaxations): the manifold
+  // only when forced, with the ALM's certified optimum.
   Problem stiefel;
   stiefel.AddPsdBlock(5);
   stiefel.AddIdentitySubblock(0, 0, 2);
@@ -158,11 +162,68 @@ TEST(ConstrainedManifold, AutomaticRule) {
   stiefel.AddObjectiveEntry(0, 0, 4, 0.3);
   const int c = stiefel.AddConstraint(0.5);
   stiefel.AddConstraintEntry(c, 0, 1, 4, 1.0);
-  Solution s3;
-  const Solver::Summary ik = Solve(stiefel, ConstraintMethod::kManifold, &s3);
-  EXPECT_EQ(ik.termination_type, TerminationType::kConvergence)
-      << ik.FullReport();
-  EXPECT_FALSE(ik.constraints_on_manifold);
+  Solution s3, s4, s5;
+  const Solver::Summary automatic =
+      Solve(stiefel, ConstraintMethod::kAutomatic, &s3);
+  const Solver::Summary forced =
+      Solve(stiefel, ConstraintMethod::kManifold, &s4);
+  const Solver::Summary alm =
+      Solve(stiefel, ConstraintMethod::kAugmentedLagrangian, &s5);
+  for (const Solver::Summary* s : {&automatic, &forced, &alm})
+    EXPECT_EQ(s->termination_type, TerminationType::kConvergence)
+        << s->FullReport();
+  EXPECT_FALSE(automatic.constraints_on_manifold);
+  EXPECT_TRUE(forced.constraints_on_manifold);
+  EXPECT_FALSE(forced.manifold_fallback) << forced.FullReport();
+  EXPECT_NEAR(forced.primal_objective, alm.primal_objective,
+              kObjectiveTolerance);
+  EXPECT_GE(forced.dual_bound, alm.primal_objective - kBoundRoundOff);
+}
+
+TEST(ConstrainedManifold, StiefelProjectionIsTangentToTheConstraints) {
+  Problem problem;
+  std::string error;
+  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
+                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
+                       &problem, &error))
+      << error;
+  internal::Model model;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  ASSERT_TRUE(internal::ConstraintProjector::Applicable(model));
+  int stiefel_groups = 0;
+  for (int k = 0; k < model.num_blocks(); ++k) {
+    const internal::Block& b = model.block(k);
+    for (const internal::Group& g : b.groups) stiefel_groups += g.size > 1;
+    model.set_rank(k, b.diagonal ? 1 : std::min(b.n, 5));
+  }
+  ASSERT_GT(stiefel_groups, 0);
+  model.Layout();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x(model.num_vars()), v(model.num_vars());
+  for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
+  model.Retract(&x);
+  internal::ConstraintProjector projector(model);
+  ASSERT_TRUE(projector.Factorize(x, 0.0));
+  for (int trial = 0; trial < 3; ++trial) {
+    for (int i = 0; i < v.size(); ++i) v(i) = gauss(rng);
+    model.Project(x, &v);
+    const double scale = v.norm();
+    Eigen::VectorXd pv = v;
+    projector.Project(x, &pv);
+    Eigen::VectorXd jpv;
+    model.LinearizedA(x, pv, &jpv);
+    Eigen::VectorXd jv;
+    model.LinearizedA(x, v, &jv);
+    EXPECT_GT(jv.norm(), 1e-3 * scale);
+    EXPECT_LE(jpv.norm(), 1e-10 * scale);
+    Eigen::VectorXd bpv = pv;
+    model.Project(x, &bpv);
+    EXPECT_LE((bpv - pv).norm(), 1e-12 * scale);
+    Eigen::VectorXd ppv = pv;
+    projector.Project(x, &ppv);
+    EXPECT_LE((ppv - pv).norm(), 1e-10 * scale);
+  }
 }
 
 TEST(ConstrainedManifold, DeterministicForASeed) {
