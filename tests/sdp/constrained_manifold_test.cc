@@ -56,6 +56,22 @@ double ThetaOddCycle(int n) {
   return n * c / (1.0 + c);
 }
 
+// Two St(2, r) groups, a sphere row and one general constraint (LICQ holds
+// on M: the manifold path converges without a hand-off).
+Problem StiefelProblem() {
+  Problem p;
+  p.AddPsdBlock(5);
+  p.AddIdentitySubblock(0, 0, 2);
+  p.AddIdentitySubblock(0, 2, 2);
+  p.SetFixedDiagonal(0, 4, 1.0);
+  p.AddObjectiveEntry(0, 0, 2, -1.0);
+  p.AddObjectiveEntry(0, 1, 3, -1.0);
+  p.AddObjectiveEntry(0, 0, 4, 0.3);
+  const int c = p.AddConstraint(0.5);
+  p.AddConstraintEntry(c, 0, 1, 4, 1.0);
+  return p;
+}
+
 Solver::Summary Solve(const Problem& p, ConstraintMethod method, Solution* s) {
   Solver::Options options;
   options.constraint_method = method;
@@ -152,16 +168,7 @@ TEST(ConstrainedManifold, AutomaticRule) {
   }
   // Identity sub-blocks (Stiefel rows, the IK relaxations): the manifold
   // only when forced, with the ALM's certified optimum.
-  Problem stiefel;
-  stiefel.AddPsdBlock(5);
-  stiefel.AddIdentitySubblock(0, 0, 2);
-  stiefel.AddIdentitySubblock(0, 2, 2);
-  stiefel.SetFixedDiagonal(0, 4, 1.0);
-  stiefel.AddObjectiveEntry(0, 0, 2, -1.0);
-  stiefel.AddObjectiveEntry(0, 1, 3, -1.0);
-  stiefel.AddObjectiveEntry(0, 0, 4, 0.3);
-  const int c = stiefel.AddConstraint(0.5);
-  stiefel.AddConstraintEntry(c, 0, 1, 4, 1.0);
+  const Problem stiefel = StiefelProblem();
   Solution s3, s4, s5;
   const Solver::Summary automatic =
       Solve(stiefel, ConstraintMethod::kAutomatic, &s3);
@@ -234,6 +241,47 @@ TEST(ConstrainedManifold, DeterministicForASeed) {
   EXPECT_EQ(sa.primal_objective, sb.primal_objective);
   EXPECT_EQ(sa.inner_iterations, sb.inner_iterations);
   EXPECT_EQ(sa.cg_iterations, sb.cg_iterations);
+  EXPECT_EQ(a.factors[0], b.factors[0]);
+  EXPECT_EQ(a.y, b.y);
+}
+
+// The exported IK hand (Stiefel groups, LP slacks, the 4 x 4 rotation cut):
+// LICQ fails where the restoration onto M ends (docs/sdp_solver.md Sec.
+// 7.7), so the forced manifold hands over at the first point and must then
+// run exactly the ALM path; the automatic rule does not choose it.
+TEST(ConstrainedManifold, IkHandOffAtTheFirstPointKeepsTheAlmPath) {
+  Problem p;
+  std::string error;
+  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
+                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
+                       &p, &error))
+      << error;
+  Solution sm, sa, sx;
+  const Solver::Summary m = Solve(p, ConstraintMethod::kManifold, &sm);
+  const Solver::Summary a =
+      Solve(p, ConstraintMethod::kAugmentedLagrangian, &sa);
+  const Solver::Summary x = Solve(p, ConstraintMethod::kAutomatic, &sx);
+  EXPECT_TRUE(m.constraints_on_manifold);
+  EXPECT_TRUE(m.manifold_fallback);
+  EXPECT_FALSE(x.constraints_on_manifold);
+  for (const Solver::Summary* s : {&m, &x}) {
+    EXPECT_EQ(s->termination_type, a.termination_type);
+    EXPECT_EQ(s->primal_objective, a.primal_objective);
+    EXPECT_EQ(s->inner_iterations, a.inner_iterations);
+    EXPECT_EQ(s->cg_iterations, a.cg_iterations);
+  }
+  EXPECT_EQ(sm.y, sa.y);
+}
+
+TEST(ConstrainedManifold, StiefelDeterministicForASeed) {
+  const Problem p = StiefelProblem();
+  Solution a, b;
+  const Solver::Summary sa = Solve(p, ConstraintMethod::kManifold, &a);
+  const Solver::Summary sb = Solve(p, ConstraintMethod::kManifold, &b);
+  ASSERT_TRUE(sa.constraints_on_manifold);
+  EXPECT_GT(sa.inner_iterations, 0);
+  EXPECT_EQ(sa.primal_objective, sb.primal_objective);
+  EXPECT_EQ(sa.inner_iterations, sb.inner_iterations);
   EXPECT_EQ(a.factors[0], b.factors[0]);
   EXPECT_EQ(a.y, b.y);
 }
