@@ -2,6 +2,8 @@
 // docs/sdp_solver.md Sec. 3.4): the same certified optimum as the augmented
 // Lagrangian on SDPs with known values, the LICQ fallback, the automatic
 // rule, determinism and the option checks.
+#include "sdp/internal/constrained_manifold.h"
+
 #include <cmath>
 #include <random>
 #include <string>
@@ -9,7 +11,9 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "sdp/internal/model.h"
 #include "sdp/problem.h"
+#include "sdp/sdpa_io.h"
 #include "sdp/solver.h"
 
 namespace ceres_ik {
@@ -50,6 +54,22 @@ std::vector<std::pair<int, int>> Cycle(int n) {
 double ThetaOddCycle(int n) {
   const double c = std::cos(M_PI / n);
   return n * c / (1.0 + c);
+}
+
+// Two St(2, r) groups, a sphere row and one general constraint (LICQ holds
+// on M: the manifold path converges without a hand-off).
+Problem StiefelProblem() {
+  Problem p;
+  p.AddPsdBlock(5);
+  p.AddIdentitySubblock(0, 0, 2);
+  p.AddIdentitySubblock(0, 2, 2);
+  p.SetFixedDiagonal(0, 4, 1.0);
+  p.AddObjectiveEntry(0, 0, 2, -1.0);
+  p.AddObjectiveEntry(0, 1, 3, -1.0);
+  p.AddObjectiveEntry(0, 0, 4, 0.3);
+  const int c = p.AddConstraint(0.5);
+  p.AddConstraintEntry(c, 0, 1, 4, 1.0);
+  return p;
 }
 
 Solver::Summary Solve(const Problem& p, ConstraintMethod method, Solution* s) {
@@ -146,23 +166,71 @@ TEST(ConstrainedManifold, AutomaticRule) {
     EXPECT_EQ(summary.termination_type, TerminationType::kConvergence);
     EXPECT_FALSE(summary.constraints_on_manifold);
   }
-  // Identity sub-blocks (Stiefel rows, the IK relaxations) are not
-  // supported: the augmented Lagrangian even when the manifold is forced.
-  Problem stiefel;
-  stiefel.AddPsdBlock(5);
-  stiefel.AddIdentitySubblock(0, 0, 2);
-  stiefel.AddIdentitySubblock(0, 2, 2);
-  stiefel.SetFixedDiagonal(0, 4, 1.0);
-  stiefel.AddObjectiveEntry(0, 0, 2, -1.0);
-  stiefel.AddObjectiveEntry(0, 1, 3, -1.0);
-  stiefel.AddObjectiveEntry(0, 0, 4, 0.3);
-  const int c = stiefel.AddConstraint(0.5);
-  stiefel.AddConstraintEntry(c, 0, 1, 4, 1.0);
-  Solution s3;
-  const Solver::Summary ik = Solve(stiefel, ConstraintMethod::kManifold, &s3);
-  EXPECT_EQ(ik.termination_type, TerminationType::kConvergence)
-      << ik.FullReport();
-  EXPECT_FALSE(ik.constraints_on_manifold);
+  // Identity sub-blocks (Stiefel rows, the IK relaxations): the manifold
+  // only when forced, with the ALM's certified optimum.
+  const Problem stiefel = StiefelProblem();
+  Solution s3, s4, s5;
+  const Solver::Summary automatic =
+      Solve(stiefel, ConstraintMethod::kAutomatic, &s3);
+  const Solver::Summary forced =
+      Solve(stiefel, ConstraintMethod::kManifold, &s4);
+  const Solver::Summary alm =
+      Solve(stiefel, ConstraintMethod::kAugmentedLagrangian, &s5);
+  for (const Solver::Summary* s : {&automatic, &forced, &alm})
+    EXPECT_EQ(s->termination_type, TerminationType::kConvergence)
+        << s->FullReport();
+  EXPECT_FALSE(automatic.constraints_on_manifold);
+  EXPECT_TRUE(forced.constraints_on_manifold);
+  EXPECT_FALSE(forced.manifold_fallback) << forced.FullReport();
+  EXPECT_NEAR(forced.primal_objective, alm.primal_objective,
+              kObjectiveTolerance);
+  EXPECT_GE(forced.dual_bound, alm.primal_objective - kBoundRoundOff);
+}
+
+TEST(ConstrainedManifold, StiefelProjectionIsTangentToTheConstraints) {
+  Problem problem;
+  std::string error;
+  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
+                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
+                       &problem, &error))
+      << error;
+  internal::Model model;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  ASSERT_TRUE(internal::ConstraintProjector::Applicable(model));
+  int stiefel_groups = 0;
+  for (int k = 0; k < model.num_blocks(); ++k) {
+    const internal::Block& b = model.block(k);
+    for (const internal::Group& g : b.groups) stiefel_groups += g.size > 1;
+    model.set_rank(k, b.diagonal ? 1 : std::min(b.n, 5));
+  }
+  ASSERT_GT(stiefel_groups, 0);
+  model.Layout();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x(model.num_vars()), v(model.num_vars());
+  for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
+  model.Retract(&x);
+  internal::ConstraintProjector projector(model);
+  ASSERT_TRUE(projector.Factorize(x, 0.0));
+  for (int trial = 0; trial < 3; ++trial) {
+    for (int i = 0; i < v.size(); ++i) v(i) = gauss(rng);
+    model.Project(x, &v);
+    const double scale = v.norm();
+    Eigen::VectorXd pv = v;
+    projector.Project(x, &pv);
+    Eigen::VectorXd jpv;
+    model.LinearizedA(x, pv, &jpv);
+    Eigen::VectorXd jv;
+    model.LinearizedA(x, v, &jv);
+    EXPECT_GT(jv.norm(), 1e-3 * scale);
+    EXPECT_LE(jpv.norm(), 1e-10 * scale);
+    Eigen::VectorXd bpv = pv;
+    model.Project(x, &bpv);
+    EXPECT_LE((bpv - pv).norm(), 1e-12 * scale);
+    Eigen::VectorXd ppv = pv;
+    projector.Project(x, &ppv);
+    EXPECT_LE((ppv - pv).norm(), 1e-10 * scale);
+  }
 }
 
 TEST(ConstrainedManifold, DeterministicForASeed) {
@@ -173,6 +241,47 @@ TEST(ConstrainedManifold, DeterministicForASeed) {
   EXPECT_EQ(sa.primal_objective, sb.primal_objective);
   EXPECT_EQ(sa.inner_iterations, sb.inner_iterations);
   EXPECT_EQ(sa.cg_iterations, sb.cg_iterations);
+  EXPECT_EQ(a.factors[0], b.factors[0]);
+  EXPECT_EQ(a.y, b.y);
+}
+
+// The exported IK hand (Stiefel groups, LP slacks, the 4 x 4 rotation cut):
+// LICQ fails where the restoration onto M ends (docs/sdp_solver.md Sec.
+// 7.8), so the forced manifold hands over at the first point and must then
+// run exactly the ALM path; the automatic rule does not choose it.
+TEST(ConstrainedManifold, IkHandOffAtTheFirstPointKeepsTheAlmPath) {
+  Problem p;
+  std::string error;
+  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
+                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
+                       &p, &error))
+      << error;
+  Solution sm, sa, sx;
+  const Solver::Summary m = Solve(p, ConstraintMethod::kManifold, &sm);
+  const Solver::Summary a =
+      Solve(p, ConstraintMethod::kAugmentedLagrangian, &sa);
+  const Solver::Summary x = Solve(p, ConstraintMethod::kAutomatic, &sx);
+  EXPECT_TRUE(m.constraints_on_manifold);
+  EXPECT_TRUE(m.manifold_fallback);
+  EXPECT_FALSE(x.constraints_on_manifold);
+  for (const Solver::Summary* s : {&m, &x}) {
+    EXPECT_EQ(s->termination_type, a.termination_type);
+    EXPECT_EQ(s->primal_objective, a.primal_objective);
+    EXPECT_EQ(s->inner_iterations, a.inner_iterations);
+    EXPECT_EQ(s->cg_iterations, a.cg_iterations);
+  }
+  EXPECT_EQ(sm.y, sa.y);
+}
+
+TEST(ConstrainedManifold, StiefelDeterministicForASeed) {
+  const Problem p = StiefelProblem();
+  Solution a, b;
+  const Solver::Summary sa = Solve(p, ConstraintMethod::kManifold, &a);
+  const Solver::Summary sb = Solve(p, ConstraintMethod::kManifold, &b);
+  ASSERT_TRUE(sa.constraints_on_manifold);
+  EXPECT_GT(sa.inner_iterations, 0);
+  EXPECT_EQ(sa.primal_objective, sb.primal_objective);
+  EXPECT_EQ(sa.inner_iterations, sb.inner_iterations);
   EXPECT_EQ(a.factors[0], b.factors[0]);
   EXPECT_EQ(a.y, b.y);
 }
