@@ -159,18 +159,22 @@ void ConstraintProjector::BuildSparsePattern() {
     trace_blocks += TraceGroup(b) != nullptr && !b.cidx.empty();
   sparse_ = trace_blocks <= 1;
   if (!sparse_) return;
+  // Every (lower, upper) pair of constraints that meet in a unit, in the
+  // order Factorize accumulates them.
+  const auto for_each_pair = [&](const auto& visit) {
+    for (int k = 0; k < model_.num_blocks(); ++k) {
+      if (model_.block(k).cidx.empty()) continue;
+      const BlockStructure& st = structure_[k];
+      for (size_t u = 0; u + 1 < st.unit_start.size(); ++u)
+        for (int s = st.unit_start[u]; s < st.unit_start[u + 1]; ++s)
+          for (int t = s; t < st.unit_start[u + 1]; ++t) {
+            const int i = st.unit_cons[s], j = st.unit_cons[t];
+            visit(std::max(i, j), std::min(i, j));
+          }
+    }
+  };
   std::vector<Eigen::Triplet<double>> trip;
-  for (int k = 0; k < model_.num_blocks(); ++k) {
-    const Block& b = model_.block(k);
-    if (b.cidx.empty()) continue;
-    const BlockStructure& st = structure_[k];
-    for (size_t u = 0; u + 1 < st.unit_start.size(); ++u)
-      for (int s = st.unit_start[u]; s < st.unit_start[u + 1]; ++s)
-        for (int t = s; t < st.unit_start[u + 1]; ++t) {
-          const int i = st.unit_cons[s], j = st.unit_cons[t];
-          trip.emplace_back(std::max(i, j), std::min(i, j), 0.0);
-        }
-  }
+  for_each_pair([&](int r, int c) { trip.emplace_back(r, c, 0.0); });
   for (int i = 0; i < m; ++i) trip.emplace_back(i, i, 0.0);
   k_.resize(m, m);
   k_.setFromTriplets(trip.begin(), trip.end());
@@ -183,17 +187,7 @@ void ConstraintProjector::BuildSparsePattern() {
     return static_cast<int>(std::lower_bound(begin, end, r) -
                             k_.innerIndexPtr());
   };
-  for (int k = 0; k < model_.num_blocks(); ++k) {
-    const Block& b = model_.block(k);
-    if (b.cidx.empty()) continue;
-    const BlockStructure& st = structure_[k];
-    for (size_t u = 0; u + 1 < st.unit_start.size(); ++u)
-      for (int s = st.unit_start[u]; s < st.unit_start[u + 1]; ++s)
-        for (int t = s; t < st.unit_start[u + 1]; ++t) {
-          const int i = st.unit_cons[s], j = st.unit_cons[t];
-          pair_index_.push_back(index(std::max(i, j), std::min(i, j)));
-        }
-  }
+  for_each_pair([&](int r, int c) { pair_index_.push_back(index(r, c)); });
   ldlt_.analyzePattern(k_);
 }
 
