@@ -52,6 +52,27 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
   }
 }
 
+void Model::DenseConstraintJacobian(const Eigen::VectorXd& x,
+                                    Eigen::MatrixXd* jacobian) const {
+  Eigen::MatrixXd& J = *jacobian;
+  J.setZero(num_alm(), num_vars());
+  for (int k = 0; k < num_blocks(); ++k) {
+    const Block& b = block(k);
+    const auto Yk = Y(x, k);
+    const int r = b.rank, o = b.offset;
+    for (size_t pos = 0; pos < b.prow.size(); ++pos) {
+      const int i = b.prow[pos], j = b.pcol[pos];
+      for (int q = b.pstart[pos]; q < b.pstart[pos + 1]; ++q) {
+        const double v = (i == j ? 1.0 : 2.0) * b.cval[q];
+        for (int c = 0; c < r; ++c) {
+          J(b.cidx[q], o + i * r + c) += v * Yk(j, c);
+          J(b.cidx[q], o + j * r + c) += v * Yk(i, c);
+        }
+      }
+    }
+  }
+}
+
 void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
                      Eigen::VectorXd* grad) const {
   for (size_t k = 0; k < blocks_.size(); ++k) {

@@ -23,22 +23,8 @@ namespace {
 // The tangent Jacobian of A(Y Y^T): row i is P (2 A_i Y) (dense, m x nv).
 Eigen::MatrixXd TangentJacobian(const Model& model, const Eigen::VectorXd& x) {
   const int m = model.num_alm(), nv = model.num_vars();
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, nv);
-  for (int k = 0; k < model.num_blocks(); ++k) {
-    const Block& b = model.block(k);
-    const auto Yk = model.Y(x, k);
-    const int r = b.rank, o = b.offset;
-    for (size_t pos = 0; pos < b.prow.size(); ++pos) {
-      const int i = b.prow[pos], j = b.pcol[pos];
-      for (int q = b.pstart[pos]; q < b.pstart[pos + 1]; ++q) {
-        const double v = (i == j ? 1.0 : 2.0) * b.cval[q];
-        for (int c = 0; c < r; ++c) {
-          J(b.cidx[q], o + i * r + c) += v * Yk(j, c);
-          J(b.cidx[q], o + j * r + c) += v * Yk(i, c);
-        }
-      }
-    }
-  }
+  Eigen::MatrixXd J;
+  model.DenseConstraintJacobian(x, &J);
   Eigen::VectorXd row(nv);
   for (int i = 0; i < m; ++i) {
     row = J.row(i).transpose();

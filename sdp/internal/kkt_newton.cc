@@ -98,22 +98,7 @@ void KktNewtonSolver::LeastSquaresMultipliers(const Eigen::VectorXd& x,
   const int nv = model_.num_vars(), m = model_.num_alm();
   TangentBasis(x);
   const int d = tangent_dim_;
-  J_.setZero(m, nv);
-  for (size_t k = 0; k < model_.blocks().size(); ++k) {
-    const Block& b = model_.blocks()[k];
-    const auto Yk = model_.Y(x, static_cast<int>(k));
-    const int r = b.rank, o = b.offset;
-    for (size_t p = 0; p < b.prow.size(); ++p) {
-      const int i = b.prow[p], j = b.pcol[p];
-      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
-        const double v = (i == j ? 1.0 : 2.0) * b.cval[q];
-        for (int c = 0; c < r; ++c) {
-          J_(b.cidx[q], o + i * r + c) += v * Yk(j, c);
-          J_(b.cidx[q], o + j * r + c) += v * Yk(i, c);
-        }
-      }
-    }
-  }
+  model_.DenseConstraintJacobian(x, &J_);
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(nv), gt(d);
   model_.Backward(x, y_anchor, &grad);
   JB_.resize(m, d);
@@ -215,10 +200,9 @@ bool KktNewtonSolver::Step(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
   std::vector<std::vector<Eigen::MatrixXd>> wein;
   model_.Weingarten(x, grad, &wein);
   H_.setZero(nv, nv);
-  J_.setZero(m, nv);
+  model_.DenseConstraintJacobian(x, &J_);
   for (size_t k = 0; k < model_.blocks().size(); ++k) {
     const Block& b = model_.blocks()[k];
-    const auto Yk = model_.Y(x, static_cast<int>(k));
     const int r = b.rank, o = b.offset;
     for (size_t p = 0; p < b.prow.size(); ++p) {
       const int i = b.prow[p], j = b.pcol[p];
@@ -226,14 +210,6 @@ bool KktNewtonSolver::Step(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
       for (int c = 0; c < r; ++c) {
         H_(o + i * r + c, o + j * r + c) += s;
         if (i != j) H_(o + j * r + c, o + i * r + c) += s;
-      }
-      for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
-        const int a = b.cidx[q];
-        const double v = (i == j ? 1.0 : 2.0) * b.cval[q];
-        for (int c = 0; c < r; ++c) {
-          J_(a, o + i * r + c) += v * Yk(j, c);
-          J_(a, o + j * r + c) += v * Yk(i, c);
-        }
       }
     }
     for (size_t gi = 0; gi < b.groups.size(); ++gi) {

@@ -83,6 +83,10 @@ class Model {
   // grad += 2 (C - sum lambda_i A_i) Y.
   void Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
                 Eigen::VectorXd* grad) const;
+  // The dense Jacobian of A(YY^T) in x: num_alm() x num_vars(), row i =
+  // 2 A_i Y (for the dense Newton-KKT and dual-correction systems).
+  void DenseConstraintJacobian(const Eigen::VectorXd& x,
+                               Eigen::MatrixXd* jacobian) const;
   // coef_p = C_p - sum_i lambda_i (A_i)_p per block position; with
   // without_low_rank, C_p is left out on blocks with Block::low_rank_c()
   // (coef_p = 0 at positions without constraint entries there).
