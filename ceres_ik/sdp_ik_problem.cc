@@ -612,10 +612,8 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   // for 25 frames in a row (each SDP to convergence or its limit, ~0.8 s,
   // then a fallback). The next solve starts cold instead.
   if (summary->best_candidate >= 0 &&
-      summary->candidates[summary->best_candidate].method ==
-          RoundingMethod::kRandomStart &&
-      summary->candidates[summary->best_candidate].sdp_iterations < 0) {
-    warm_start_ = sdp::Solution();
+      summary->candidates[summary->best_candidate].is_fallback_start()) {
+    ResetWarmStart();
   }
   *pose = best;
   if (summary->certified) {

@@ -134,6 +134,11 @@ class SdpIkProblem {
     int sdp_iterations = -1;
     double rounded_cost_mm = -1.0;  // Eq. (15) before refinement.
     double refined_cost_mm = -1.0;  // After (-1 if not refined).
+    // A fallback start after the SDP (not a rounding, not a redraw at an
+    // early stop).
+    bool is_fallback_start() const {
+      return method == RoundingMethod::kRandomStart && sdp_iterations < 0;
+    }
   };
 
   struct Summary {
