@@ -10,6 +10,7 @@
 #include "gtest/gtest.h"
 #include "sdp/internal/model.h"
 #include "sdp/problem.h"
+#include "tests/sdp/theta_problem.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -21,27 +22,15 @@ constexpr double kTolerance = 1e-13;
 
 // Lovasz theta of the n-cycle with chords (0, 3), (2, 5): C = J (rank one,
 // dense), trace X = 1 on the manifold, X_ij = 0 for the edges in the ALM.
-Problem ThetaProblem(int n) {
-  Problem p;
-  p.set_sense(Sense::kMaximize);
-  p.AddPsdBlock(n);
-  for (int i = 0; i < n; ++i)
-    for (int j = i; j < n; ++j) p.AddObjectiveEntry(0, i, j, 1.0);
-  const int tr = p.AddConstraint(1.0);
-  for (int i = 0; i < n; ++i) p.AddConstraintEntry(tr, 0, i, i, 1.0);
+Problem ChordedCycleTheta(int n) {
   std::vector<std::pair<int, int>> edges = {{0, 3}, {2, 5}};
   for (int i = 0; i < n; ++i) edges.emplace_back(i, (i + 1) % n);
-  for (const auto& e : edges) {
-    const int c = p.AddConstraint(0.0);
-    p.AddConstraintEntry(c, 0, std::min(e.first, e.second),
-                         std::max(e.first, e.second), 1.0);
-  }
-  return p;
+  return ThetaProblem(n, edges);
 }
 
 // Same constraints, C with random entries (full rank).
 Problem RandomObjectiveProblem(int n) {
-  Problem p = ThetaProblem(n);
+  Problem p = ChordedCycleTheta(n);
   Problem q;
   q.set_sense(Sense::kMaximize);
   q.AddPsdBlock(n);
@@ -114,7 +103,7 @@ void CheckAgainstDense(const Problem& problem, bool expect_low_rank) {
 }
 
 TEST(AugmentedLagrangian, LowRankObjectiveMatchesDense) {
-  CheckAgainstDense(ThetaProblem(12), true);
+  CheckAgainstDense(ChordedCycleTheta(12), true);
 }
 
 TEST(AugmentedLagrangian, FullRankObjectiveMatchesDense) {

@@ -15,6 +15,7 @@
 #include "sdp/problem.h"
 #include "sdp/sdpa_io.h"
 #include "sdp/solver.h"
+#include "tests/sdp/theta_problem.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -22,27 +23,6 @@ namespace {
 
 constexpr double kObjectiveTolerance = 1e-6;
 constexpr double kBoundRoundOff = 1e-9;
-
-// Lovasz theta SDP of a graph: max <J, X> s.t. tr X = 1, X_ij = 0 on the
-// edges (SDPLIB theta*). `duplicate`: the first edge constraint twice (J J^T
-// is singular at every point: LICQ fails everywhere).
-Problem ThetaProblem(int n, const std::vector<std::pair<int, int>>& edges,
-                     bool duplicate = false) {
-  Problem p;
-  p.set_sense(Sense::kMaximize);
-  p.AddPsdBlock(n);
-  for (int i = 0; i < n; ++i)
-    for (int j = i; j < n; ++j) p.AddObjectiveEntry(0, i, j, 1.0);
-  const int t = p.AddConstraint(1.0);
-  for (int i = 0; i < n; ++i) p.AddConstraintEntry(t, 0, i, i, 1.0);
-  for (size_t e = 0; e < edges.size(); ++e) {
-    for (int copy = 0; copy < (duplicate && e == 0 ? 2 : 1); ++copy) {
-      const int c = p.AddConstraint(0.0);
-      p.AddConstraintEntry(c, 0, edges[e].first, edges[e].second, 1.0);
-    }
-  }
-  return p;
-}
 
 std::vector<std::pair<int, int>> Cycle(int n) {
   std::vector<std::pair<int, int>> e;
@@ -141,7 +121,7 @@ TEST(ConstrainedManifold, RandomGraphFallbackReachesTheSameOptimum) {
 }
 
 TEST(ConstrainedManifold, FallsBackWhenLicqFails) {
-  const Problem p = ThetaProblem(5, Cycle(5), /*duplicate=*/true);
+  const Problem p = ThetaProblem(5, Cycle(5), /*duplicate_first_edge=*/true);
   Solution s;
   const Solver::Summary m = Solve(p, ConstraintMethod::kManifold, &s);
   ASSERT_EQ(m.termination_type, TerminationType::kConvergence)

@@ -10,6 +10,7 @@
 #include "sdp/internal/model.h"
 #include "sdp/problem.h"
 #include "sdp/sdpa_io.h"
+#include "tests/sdp/theta_problem.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -111,18 +112,7 @@ TEST(PenaltyPreconditioner, InvertsTheDensePenaltyMatrixOnTheTangentSpace) {
 // (`expect_dense`).
 void CheckTraceSphere(int n, const std::vector<std::pair<int, int>>& edges,
                       bool expect_dense) {
-  Problem p;
-  p.set_sense(Sense::kMaximize);
-  p.AddPsdBlock(n);
-  for (int i = 0; i < n; ++i)
-    for (int j = i; j < n; ++j) p.AddObjectiveEntry(0, i, j, 1.0);
-  const int tr = p.AddConstraint(1.0);
-  for (int i = 0; i < n; ++i) p.AddConstraintEntry(tr, 0, i, i, 1.0);
-  for (const auto& e : edges) {
-    const int c = p.AddConstraint(0.0);
-    p.AddConstraintEntry(c, 0, std::min(e.first, e.second),
-                         std::max(e.first, e.second), 1.0);
-  }
+  const Problem p = ThetaProblem(n, edges);
   Model model;
   std::string error;
   ASSERT_TRUE(model.Build(p, true, &error)) << error;
