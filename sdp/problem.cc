@@ -119,6 +119,37 @@ int Problem::total_size() const {
   return n;
 }
 
+bool Problem::HasSameConstraints(const Problem& other) const {
+  auto same_triplets = [](const std::vector<Triplet>& a,
+                          const std::vector<Triplet>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (a[i].block != b[i].block || a[i].row != b[i].row ||
+          a[i].col != b[i].col || a[i].value != b[i].value)
+        return false;
+    }
+    return true;
+  };
+  if (sense_ != other.sense_ || block_sizes_ != other.block_sizes_ ||
+      block_types_ != other.block_types_ || rhs_ != other.rhs_ ||
+      trace_bounds_ != other.trace_bounds_ ||
+      constraints_.size() != other.constraints_.size() ||
+      identity_subblocks_.size() != other.identity_subblocks_.size()) {
+    return false;
+  }
+  for (size_t i = 0; i < constraints_.size(); ++i) {
+    if (!same_triplets(constraints_[i], other.constraints_[i])) return false;
+  }
+  for (size_t s = 0; s < identity_subblocks_.size(); ++s) {
+    const IdentitySubblock& a = identity_subblocks_[s];
+    const IdentitySubblock& b = other.identity_subblocks_[s];
+    if (a.block != b.block || a.start != b.start || a.size != b.size ||
+        a.scale != b.scale)
+      return false;
+  }
+  return true;
+}
+
 int Problem::NumStructuralConstraints() const {
   int n = 0;
   for (const IdentitySubblock& s : identity_subblocks_) {

@@ -147,6 +147,15 @@ class Problem {
   // false with a message naming the field; the solver calls it.
   bool Validate(std::string* error) const;
 
+  // Removes every objective entry (C = 0); the constraints stay. With
+  // Solver::Cache, a problem refilled this way between solves is compiled
+  // only for its objective.
+  void ClearObjective() { objective_.clear(); }
+  // True when `other` has the same sense, blocks, constraints (entries in
+  // the same order, bit for bit), identity sub-blocks and trace bounds:
+  // everything but the objective.
+  bool HasSameConstraints(const Problem& other) const;
+
   // Number of equality constraints the identity sub-blocks stand for
   // (size * (size + 1) / 2 each).
   int NumStructuralConstraints() const;

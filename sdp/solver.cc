@@ -41,8 +41,19 @@
 
 namespace ceres_ik {
 namespace sdp {
+
+// Solver::Cache's contents: the constraints the model was compiled from
+// (objective cleared) and the model.
+struct Solver::Cache::Impl {
+  bool valid = false;
+  bool boundary = false;
+  Problem constraints;
+  internal::Model model;
+};
+
 namespace {
 
+using SolverCacheData = Solver::Cache::Impl;
 using internal::Block;
 using internal::Certificate;
 using internal::Clock;
@@ -150,12 +161,14 @@ enum class Step {
 class SolveRun {
  public:
   SolveRun(const Solver::Options& options, const Problem& problem,
-           Solution* solution, Solver::Summary* summary)
+           Solution* solution, Solver::Summary* summary, SolverCacheData* cache)
       : options_(options),
         problem_(problem),
         solution_(solution),
         summary_(summary),
         t0_(Clock::now()),
+        cache_(cache),
+        model_(cache != nullptr ? cache->model : own_model_),
         lbfgs_(model_, options.lbfgs_memory),
         trust_region_(model_, TrustRegionSettings(options)),
         kkt_(model_, options.verbosity),
@@ -274,7 +287,10 @@ class SolveRun {
   int num_blocks_ = 0;
   int num_constraints_ = 0;
 
-  Model model_;
+  // The compiled problem: the cache's when there is one, else own_model_.
+  SolverCacheData* cache_;
+  Model own_model_;
+  Model& model_;
   LbfgsSolver lbfgs_;
   TrustRegionSolver trust_region_;
   KktNewtonSolver kkt_;
@@ -369,10 +385,26 @@ bool SolveRun::Compile() {
     summary_->message = error;
     return false;
   }
-  if (!model_.Build(problem_, options_.boundary_multiplier > 0.0, &error)) {
-    summary_->termination_type = TerminationType::kInvalidProblem;
-    summary_->message = "invalid problem: " + error;
-    return false;
+  const bool boundary = options_.boundary_multiplier > 0.0;
+  // With a cache holding these constraints only the objective is compiled
+  // (on the IK hand, Build was 12% of an early-stopped SDP-IK solve).
+  if (cache_ != nullptr && cache_->valid && cache_->boundary == boundary &&
+      problem_.HasSameConstraints(cache_->constraints)) {
+    summary_->compiled_from_cache = model_.ReplaceObjective(problem_);
+  }
+  if (!summary_->compiled_from_cache) {
+    if (cache_ != nullptr) cache_->valid = false;
+    if (!model_.Build(problem_, boundary, &error)) {
+      summary_->termination_type = TerminationType::kInvalidProblem;
+      summary_->message = "invalid problem: " + error;
+      return false;
+    }
+    if (cache_ != nullptr) {
+      cache_->constraints = problem_;
+      cache_->constraints.ClearObjective();
+      cache_->boundary = boundary;
+      cache_->valid = true;
+    }
   }
   summary_->num_manifold_constraints = model_.num_manifold_constraints();
   num_blocks_ = problem_.num_blocks();
@@ -1266,11 +1298,28 @@ bool SolveRun::InnerCallbacks::Continue(int iterations,
 
 }  // namespace
 
+Solver::Cache::Cache() : impl_(new Impl) {}
+Solver::Cache::~Cache() = default;
+Solver::Cache::Cache(Cache&&) noexcept = default;
+Solver::Cache& Solver::Cache::operator=(Cache&&) noexcept = default;
+void Solver::Cache::Clear() {
+  if (impl_ != nullptr) impl_->valid = false;
+}
+
 void Solver::Solve(const Options& options, const Problem& problem,
                    Solution* solution, Summary* summary) {
+  Solve(options, problem, solution, summary, nullptr);
+}
+
+void Solver::Solve(const Options& options, const Problem& problem,
+                   Solution* solution, Summary* summary, Cache* cache) {
   CHECK(solution != nullptr);
   CHECK(summary != nullptr);
-  SolveRun run(options, problem, solution, summary);
+  if (cache != nullptr && cache->impl_ == nullptr) {
+    cache->impl_.reset(new Cache::Impl);  // moved from
+  }
+  SolveRun run(options, problem, solution, summary,
+               cache != nullptr ? cache->impl_.get() : nullptr);
   run.Run();
 }
 

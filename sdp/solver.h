@@ -31,6 +31,11 @@
 //   if (summary.IsSolutionUsable()) { ... solution.factors[k] ... }
 //   // Next, slightly changed problem (same structure): warm start.
 //   sdp::Solver::Solve(options, problem2, &solution, &summary);
+//   // Many problems with the same constraints and new objectives (an IK
+//   // relaxation per frame): a caller-owned cache compiles the constraints
+//   // once (summary.compiled_from_cache says when it did).
+//   sdp::Solver::Cache cache;
+//   sdp::Solver::Solve(options, problem3, &solution, &summary, &cache);
 //
 // Sign convention for y and S follows the problem's sense: for kMinimize
 // S = C - sum y_i A_i >= 0 and b^T y <= optimum; for kMaximize (SDPA files)
@@ -40,6 +45,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -271,6 +277,8 @@ class Solver {
     bool constraints_on_manifold = false;
     bool manifold_fallback = false;
     bool warm_started = false;
+    // The constraints came compiled from a Solver::Cache.
+    bool compiled_from_cache = false;
 
     std::string BriefReport() const;
     std::string FullReport() const;
@@ -278,8 +286,36 @@ class Solver {
     bool IsSolutionUsable() const;
   };
 
+  // Caller-owned data kept between solves (the model / data split of
+  // Pinocchio): the compiled form of the last problem solved with it. A
+  // solve whose problem has the same constraints (Problem::
+  // HasSameConstraints, checked in O(nnz)) and an objective of the same
+  // sparsity pattern recompiles only the objective, with bit-for-bit the
+  // same result as without the cache. One cache per thread; it holds no
+  // reference to the problem.
+  class Cache {
+   public:
+    Cache();
+    ~Cache();
+    Cache(const Cache&) = delete;
+    Cache& operator=(const Cache&) = delete;
+    Cache(Cache&&) noexcept;
+    Cache& operator=(Cache&&) noexcept;
+    // Forgets the compiled problem (the next solve compiles in full).
+    void Clear();
+
+    struct Impl;  // solver.cc
+
+   private:
+    friend class Solver;
+    std::unique_ptr<Impl> impl_;
+  };
+
   static void Solve(const Options& options, const Problem& problem,
                     Solution* solution, Summary* summary);
+  // The same, reusing and updating `cache` (may be null).
+  static void Solve(const Options& options, const Problem& problem,
+                    Solution* solution, Summary* summary, Cache* cache);
 };
 
 }  // namespace sdp

@@ -93,6 +93,8 @@ std::string Solver::Summary::FullReport() const {
              : "augmented Lagrangian")
      << "\n";
   os << "  warm started          " << (warm_started ? "yes" : "no") << "\n";
+  os << "  compiled from cache   " << (compiled_from_cache ? "yes" : "no")
+     << "\n";
   os << "  primal objective      " << primal_objective << "\n";
   os << "  dual bound            " << dual_bound << "\n";
   os << "  relative gap          " << relative_gap << "\n";

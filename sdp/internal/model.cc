@@ -25,53 +25,97 @@ namespace {
 // optimal (docs/sdp_solver.md Sec. 3.1).
 int SemidefiniteSign(const MergedEntries& merged) {
   if (merged.empty()) return 0;
-  // Rows touched per block, and the sign of the diagonal.
-  std::map<int, std::map<int, int>> rows;  // block -> row -> local index
-  std::map<std::pair<int, int>, double> diag;
+  // The sign of the diagonal; the diagonal positions (block, row) come out
+  // sorted because merged is.
+  std::vector<std::pair<int, int>> diag;
   int sign = 0;
-  for (const auto& kv : merged) {
-    const int k = std::get<0>(kv.first), r = std::get<1>(kv.first),
-              c = std::get<2>(kv.first);
-    if (r == c && kv.second != 0.0) {
-      const int s = kv.second > 0.0 ? 1 : -1;
+  for (const MergedEntry& e : merged) {
+    if (e.row == e.col && e.value != 0.0) {
+      const int s = e.value > 0.0 ? 1 : -1;
       if (sign != 0 && s != sign) return 0;
       sign = s;
-      diag[{k, r}] = kv.second;
+      diag.emplace_back(e.block, e.row);
     }
-    rows[k].emplace(r, 0);
-    rows[k].emplace(c, 0);
   }
   if (sign == 0) return 0;
-  for (const auto& kv : merged) {
-    const int k = std::get<0>(kv.first), r = std::get<1>(kv.first),
-              c = std::get<2>(kv.first);
+  auto has_diag = [&](int k, int r) {
+    return std::binary_search(diag.begin(), diag.end(), std::make_pair(k, r));
+  };
+  for (const MergedEntry& e : merged) {
     // An off-diagonal entry next to a zero diagonal: indefinite.
-    if (r != c && kv.second != 0.0 &&
-        (!diag.count({k, r}) || !diag.count({k, c})))
+    if (e.row != e.col && e.value != 0.0 &&
+        (!has_diag(e.block, e.row) || !has_diag(e.block, e.col)))
       return 0;
   }
-  for (auto& kr : rows) {
-    const int nk = static_cast<int>(kr.second.size());
-    if (nk > kMaxLeastSquaresBlock) return 0;
-    int idx = 0;
-    for (auto& rv : kr.second) rv.second = idx++;
-    if (nk == 1) continue;
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nk, nk);
-    for (const auto& kv : merged) {
-      if (std::get<0>(kv.first) != kr.first) continue;
-      const int a = kr.second.at(std::get<1>(kv.first));
-      const int b = kr.second.at(std::get<2>(kv.first));
-      A(a, b) = A(b, a) = sign * kv.second;
+  // One dense eigenvalue check per block on the rows it touches.
+  size_t begin = 0;
+  while (begin < merged.size()) {
+    const int k = merged[begin].block;
+    size_t end = begin;
+    std::vector<int> rows;
+    for (; end < merged.size() && merged[end].block == k; ++end) {
+      rows.push_back(merged[end].row);
+      rows.push_back(merged[end].col);
     }
-    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
-                                   A, Eigen::EigenvaluesOnly)
-                                   .eigenvalues();
-    if (ev(0) < -1e-12 * std::max(1.0, ev(nk - 1)) * nk) return 0;
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    const int nk = static_cast<int>(rows.size());
+    if (nk > kMaxLeastSquaresBlock) return 0;
+    if (nk > 1) {
+      auto local = [&](int r) {
+        return static_cast<int>(std::lower_bound(rows.begin(), rows.end(), r) -
+                                rows.begin());
+      };
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nk, nk);
+      for (size_t q = begin; q < end; ++q) {
+        const int a = local(merged[q].row), b = local(merged[q].col);
+        A(a, b) = A(b, a) = sign * merged[q].value;
+      }
+      const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                     A, Eigen::EigenvaluesOnly)
+                                     .eigenvalues();
+      if (ev(0) < -1e-12 * std::max(1.0, ev(nk - 1)) * nk) return 0;
+    }
+    begin = end;
   }
   return sign;
 }
 
 }  // namespace
+
+void MergeTriplets(const std::vector<Triplet>& triplets, MergedEntries* out) {
+  out->clear();
+  out->reserve(triplets.size());
+  for (const Triplet& t : triplets)
+    out->push_back(MergedEntry{t.block, t.row, t.col, t.value});
+  auto key = [](const MergedEntry& e) {
+    return std::make_tuple(e.block, e.row, e.col);
+  };
+  auto less = [&](const MergedEntry& a, const MergedEntry& b) {
+    return key(a) < key(b);
+  };
+  // Stable, so that duplicates are summed in the order given. Most
+  // constraints have a handful of entries: insertion sort, no buffer.
+  if (out->size() <= 32) {
+    for (size_t i = 1; i < out->size(); ++i) {
+      const MergedEntry e = (*out)[i];
+      size_t j = i;
+      for (; j > 0 && less(e, (*out)[j - 1]); --j) (*out)[j] = (*out)[j - 1];
+      (*out)[j] = e;
+    }
+  } else {
+    std::stable_sort(out->begin(), out->end(), less);
+  }
+  size_t w = 0;
+  for (size_t r = 0; r < out->size(); ++r) {
+    if (w > 0 && key((*out)[w - 1]) == key((*out)[r])) {
+      (*out)[w - 1].value += (*out)[r].value;
+    } else {
+      (*out)[w++] = (*out)[r];
+    }
+  }
+  out->resize(w);
+}
 
 // A constraint <A, X> = b with A supported on one off-diagonal block
 // X_PQ between two identity groups of the same scale t is a boundary
@@ -87,13 +131,13 @@ int SemidefiniteSign(const MergedEntries& merged) {
 bool Model::IsBoundaryConstraint(const MergedEntries& merged,
                                  double rhs) const {
   if (merged.empty() || !(rhs > 0.0)) return false;
-  const int k = std::get<0>(merged.begin()->first);
+  const int k = merged.front().block;
   const Block& blk = blocks_[k];
   if (blk.diagonal) return false;
   int gp = -1, gq = -1;
-  for (const auto& kv : merged) {
-    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
-    if (std::get<0>(kv.first) != k || r == c) return false;
+  for (const MergedEntry& e : merged) {
+    const int r = e.row, c = e.col;
+    if (e.block != k || r == c) return false;
     int a = blk.row_group[r], b = blk.row_group[c];
     if (a < 0 || b < 0 || a == b) return false;
     if (gp < 0) {
@@ -106,12 +150,11 @@ bool Model::IsBoundaryConstraint(const MergedEntries& merged,
   const Group& Q = blk.groups[gq];
   if (P.trace || Q.trace || P.scale != Q.scale) return false;
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(P.size, Q.size);
-  for (const auto& kv : merged) {
-    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
-    if (blk.row_group[r] == gp) {
-      M(r - P.start, c - Q.start) += kv.second;
+  for (const MergedEntry& e : merged) {
+    if (blk.row_group[e.row] == gp) {
+      M(e.row - P.start, e.col - Q.start) += e.value;
     } else {
-      M(c - P.start, r - Q.start) += kv.second;
+      M(e.col - P.start, e.row - Q.start) += e.value;
     }
   }
   const double nuclear =
@@ -124,17 +167,16 @@ bool Model::IsBoundaryConstraint(const MergedEntries& merged,
 // diag(X) = 1, <J, X> = 0). The constraint stays in the augmented
 // Lagrangian for its multiplier (its residual is then ~1e-16).
 void Model::SetLinearConstraint(const MergedEntries& merged) {
-  const int k = std::get<0>(merged.begin()->first);
+  const int k = merged.front().block;
   Block& blk = blocks_[k];
   if (blk.diagonal || blk.lin.size() > 0 || blk.n > kMaxLeastSquaresBlock)
     return;
   for (const Group& g : blk.groups)
     if (g.trace || g.size != 1) return;
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(blk.n, blk.n);
-  for (const auto& kv : merged) {
-    if (std::get<0>(kv.first) != k) return;
-    const int r = std::get<1>(kv.first), c = std::get<2>(kv.first);
-    A(r, c) = A(c, r) = kv.second;
+  for (const MergedEntry& e : merged) {
+    if (e.block != k) return;
+    A(e.row, e.col) = A(e.col, e.row) = e.value;
   }
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
   const Eigen::VectorXd& ev = es.eigenvalues();
@@ -218,8 +260,7 @@ void Model::ScaleLpColumns(Block* blk) {
     const double nrm = std::sqrt(n2);
     if (nrm >= 0.1 && nrm <= 10.0) continue;
     const double sj = 1.0 / nrm;
-    s[blk->prow[p]] = sj;
-    blk->pc[p] *= sj;
+    s[blk->prow[p]] = sj;  // C's entries: SetObjectiveValues
     for (int q = blk->pstart[p]; q < blk->pstart[p + 1]; ++q)
       blk->cval[q] *= sj;
     any = true;
@@ -306,6 +347,7 @@ void Model::DetectIdentityRuns(const Problem& problem) {
 }
 
 bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
+  *this = Model();
   if (!problem.Validate(error)) return false;
   sense_ = problem.sense() == Sense::kMinimize ? 1.0 : -1.0;
   const int K = problem.num_blocks();
@@ -397,17 +439,17 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
   for (const auto& s : subs) bn2 += s.size * s.scale * s.scale;
   b_norm_ = std::sqrt(bn2);
   std::vector<double> bvals;
-  std::vector<int> user_to_alm(m, -1);
+  // The merged entries of every ALM constraint, kept for the positions.
+  std::vector<MergedEntries> alm_merged;
   for (int i = 0; i < m; ++i) {
     if (user_group_block_[i] != -1) continue;
     // Frobenius norm of A_i (off-diagonal triplets count twice).
-    MergedEntries merged;
-    for (const Triplet& t : problem.constraint_entries(i))
-      merged[{t.block, t.row, t.col}] += t.value;
+    alm_merged.emplace_back();
+    MergedEntries& merged = alm_merged.back();
+    MergeTriplets(problem.constraint_entries(i), &merged);
     double nrm2 = 0.0;
-    for (const auto& kv : merged) {
-      const bool offd = std::get<1>(kv.first) != std::get<2>(kv.first);
-      nrm2 += (offd ? 2.0 : 1.0) * kv.second * kv.second;
+    for (const MergedEntry& e : merged) {
+      nrm2 += (e.row != e.col ? 2.0 : 1.0) * e.value * e.value;
     }
     double a = nrm2 > 0.0 ? std::sqrt(nrm2) : 1.0;
     // <A, X> = 0 with A semidefinite (SemidefiniteSign): a boundary
@@ -418,79 +460,79 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
     if (sd_sign > 0) a = -a;
     semidefinite_.push_back(sd_sign != 0);
     if (sd_sign != 0) SetLinearConstraint(merged);
-    user_to_alm[i] = static_cast<int>(alm_user_.size());
     alm_user_.push_back(i);
     alm_scale_.push_back(a);
     bvals.push_back(problem.rhs(i) / a);
   }
   b_ = Eigen::Map<Eigen::VectorXd>(bvals.data(), bvals.size());
-  // Objective scale.
   MergedEntries cmerged;
-  for (const Triplet& t : problem.objective_entries())
-    cmerged[{t.block, t.row, t.col}] += t.value;
-  double c2 = 0.0;
-  c_max_ = 0.0;
-  for (const auto& kv : cmerged) {
-    const bool offd = std::get<1>(kv.first) != std::get<2>(kv.first);
-    c2 += (offd ? 2.0 : 1.0) * kv.second * kv.second;
-    c_max_ = std::max(c_max_, std::fabs(kv.second));
-  }
-  c_scale_ = c2 > 0.0 ? std::sqrt(c2) : 1.0;
-  // Positions per block.
-  struct Pos {
-    double c = 0.0;
-    std::vector<std::pair<int, double>> cons;
+  MergeTriplets(problem.objective_entries(), &cmerged);
+  // Positions per block: every (row, col) of C or of an ALM constraint, in
+  // (block, row, col) order, the objective first (source -1) and then the
+  // constraints touching it in ALM order.
+  struct PositionEntry {
+    int block, row, col, source;
+    double value;
   };
-  std::vector<std::map<std::pair<int, int>, Pos>> pos(K);
-  for (const auto& kv : cmerged) {
-    pos[std::get<0>(kv.first)][{std::get<1>(kv.first), std::get<2>(kv.first)}]
-        .c += sense_ * kv.second / c_scale_;
+  std::vector<PositionEntry> entries;
+  for (const MergedEntry& e : cmerged) {
+    entries.push_back({e.block, e.row, e.col, -1, 0.0});  // values: below
   }
   block_m_.assign(K, 0);
   for (int j = 0; j < num_alm(); ++j) {
-    const int i = alm_user_[j];
-    MergedEntries merged;
-    for (const Triplet& t : problem.constraint_entries(i))
-      merged[{t.block, t.row, t.col}] += t.value;
+    const MergedEntries& merged = alm_merged[j];
     std::vector<char> touched(K, 0);
     bool diag_positive = !merged.empty();
     double vmax = 0.0;
-    for (const auto& kv : merged) {
-      const int k = std::get<0>(kv.first);
-      const double v = kv.second / alm_scale_[j];
-      pos[k][{std::get<1>(kv.first), std::get<2>(kv.first)}].cons.emplace_back(
-          j, v);
-      touched[k] = 1;
-      if (std::get<1>(kv.first) != std::get<2>(kv.first) || !(v > 0.0))
-        diag_positive = false;
+    for (const MergedEntry& e : merged) {
+      const double v = e.value / alm_scale_[j];
+      entries.push_back({e.block, e.row, e.col, j, v});
+      touched[e.block] = 1;
+      if (e.row != e.col || !(v > 0.0)) diag_positive = false;
       vmax = std::max(vmax, v);
     }
     for (int k = 0; k < K; ++k) block_m_[k] += touched[k];
     boundary_.push_back(
-        boundary &&
-        (semidefinite_[j] || IsBoundaryConstraint(merged, problem.rhs(i))));
+        boundary && (semidefinite_[j] ||
+                     IsBoundaryConstraint(merged, problem.rhs(alm_user_[j]))));
     if (diag_positive) {
       trace_cons_.push_back(j);
       trace_weight_.push_back(1.0 / vmax);
     }
   }
-  for (int k = 0; k < K; ++k) {
-    Block& blk = blocks_[k];
-    blk.pstart.push_back(0);
-    for (const auto& kv : pos[k]) {
-      blk.prow.push_back(kv.first.first);
-      blk.pcol.push_back(kv.first.second);
-      blk.pc.push_back(kv.second.c);
-      for (const auto& cv : kv.second.cons) {
-        blk.cidx.push_back(cv.first);
-        blk.cval.push_back(cv.second);
-      }
+  std::sort(entries.begin(), entries.end(),
+            [](const PositionEntry& a, const PositionEntry& b) {
+              return std::tie(a.block, a.row, a.col, a.source) <
+                     std::tie(b.block, b.row, b.col, b.source);
+            });
+  for (int k = 0; k < K; ++k) blocks_[k].pstart.push_back(0);
+  objective_positions_.clear();
+  for (size_t q = 0; q < entries.size(); ++q) {
+    const PositionEntry& e = entries[q];
+    Block& blk = blocks_[e.block];
+    const bool new_position = q == 0 || entries[q - 1].block != e.block ||
+                              entries[q - 1].row != e.row ||
+                              entries[q - 1].col != e.col;
+    if (new_position) {
+      blk.prow.push_back(e.row);
+      blk.pcol.push_back(e.col);
+      blk.pc.push_back(0.0);
       blk.pstart.push_back(static_cast<int>(blk.cidx.size()));
     }
+    if (e.source < 0) {
+      objective_positions_.emplace_back(e.block,
+                                        static_cast<int>(blk.prow.size()) - 1);
+    } else {
+      blk.cidx.push_back(e.source);
+      blk.cval.push_back(e.value);
+      blk.pstart.back() = static_cast<int>(blk.cidx.size());
+    }
+  }
+  for (int k = 0; k < K; ++k) {
+    Block& blk = blocks_[k];
     block_m_[k] += static_cast<int>(blk.groups.size());
     num_groups_ += static_cast<int>(blk.groups.size());
     ScaleLpColumns(&blk);
-    DetectLowRankObjective(&blk);
   }
   for (char c : boundary_) num_boundary_ += c;
   trace_bound_.assign(K, std::numeric_limits<double>::infinity());
@@ -516,8 +558,53 @@ bool Model::Build(const Problem& problem, bool boundary, std::string* error) {
     }
     trace_bound_[k] = std::min(trace_bound_[k], tb);
   }
+  objective_keys_ = cmerged;
+  SetObjectiveValues(cmerged);
+  return true;
+}
+
+void Model::SetObjectiveValues(const MergedEntries& cmerged) {
+  double c2 = 0.0;
+  c_max_ = 0.0;
+  for (const MergedEntry& e : cmerged) {
+    c2 += (e.row != e.col ? 2.0 : 1.0) * e.value * e.value;
+    c_max_ = std::max(c_max_, std::fabs(e.value));
+  }
+  c_scale_ = c2 > 0.0 ? std::sqrt(c2) : 1.0;
+  for (Block& blk : blocks_) std::fill(blk.pc.begin(), blk.pc.end(), 0.0);
+  for (size_t i = 0; i < cmerged.size(); ++i) {
+    const auto& kp = objective_positions_[i];
+    blocks_[kp.first].pc[kp.second] = sense_ * cmerged[i].value / c_scale_;
+  }
+  for (Block& blk : blocks_) {
+    // The LP column scaling of ScaleLpColumns (1 where unscaled).
+    if (!blk.var_scale.empty()) {
+      for (size_t p = 0; p < blk.pc.size(); ++p)
+        blk.pc[p] *= blk.var_scale[blk.prow[p]];
+    }
+    blk.cu.resize(0, 0);
+    blk.cs.resize(0);
+    blk.alm_pos.clear();
+    DetectLowRankObjective(&blk);
+  }
+  ls_dirs_.clear();
   BuildLeastSquaresDirection(false);
   BuildLeastSquaresDirection(true);
+}
+
+bool Model::ReplaceObjective(const Problem& problem) {
+  MergedEntries cmerged;
+  MergeTriplets(problem.objective_entries(), &cmerged);
+  if (cmerged.size() != objective_keys_.size()) return false;
+  for (size_t i = 0; i < cmerged.size(); ++i) {
+    const MergedEntry& a = cmerged[i];
+    const MergedEntry& b = objective_keys_[i];
+    if (a.block != b.block || a.row != b.row || a.col != b.col ||
+        !std::isfinite(a.value)) {
+      return false;
+    }
+  }
+  SetObjectiveValues(cmerged);
   return true;
 }
 

@@ -14,9 +14,7 @@
 #define CERES_IK_SDP_INTERNAL_MODEL_H_
 
 #include <Eigen/Core>
-#include <map>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "sdp/internal/block.h"
@@ -40,15 +38,31 @@ struct LeastSquaresDirection {
   double rhs = 0.0;
 };
 
-// Merged constraint or objective entries: (block, row, col) -> value.
-using MergedEntries = std::map<std::tuple<int, int, int>, double>;
+// One entry of a constraint or of the objective after merging duplicates.
+struct MergedEntry {
+  int block = 0;
+  int row = 0;  // row <= col
+  int col = 0;
+  double value = 0.0;
+};
+// Sorted by (block, row, col), each position once, duplicates summed.
+using MergedEntries = std::vector<MergedEntry>;
+// The merged form of `triplets` (a sort, not a tree: Build merges every
+// constraint, and std::map nodes were a third of its time on the IK hand).
+void MergeTriplets(const std::vector<Triplet>& triplets, MergedEntries* out);
 
 class Model {
  public:
-  // Compiles `problem`; `boundary`: detect boundary constraints
-  // (docs/sdp_solver.md Sec. 3.1). False with *error when the problem is
-  // invalid.
+  // Compiles `problem` (from scratch, whatever the model held); `boundary`:
+  // detect boundary constraints (docs/sdp_solver.md Sec. 3.1). False with
+  // *error when the problem is invalid.
   bool Build(const Problem& problem, bool boundary, std::string* error);
+  // Replaces the objective of a model built from a problem with the same
+  // constraints as `problem` (Problem::HasSameConstraints: the caller's
+  // check) by problem's objective, as Build would compile it, bit for bit.
+  // False, the model then unusable until the next Build, when the objective
+  // has another sparsity pattern or is not finite.
+  bool ReplaceObjective(const Problem& problem);
 
   // ---- Layout of the factor vector.
   int num_alm() const { return static_cast<int>(b_.size()); }
@@ -161,6 +175,9 @@ class Model {
   void SetLinearConstraint(const MergedEntries& merged);
   void ScaleLpColumns(Block* blk);
   void DetectLowRankObjective(Block* blk) const;
+  // The objective part of Build at fixed positions: scale, values, the LP
+  // column scaling, the low-rank form, the least-squares directions.
+  void SetObjectiveValues(const MergedEntries& cmerged);
   void BuildLeastSquaresDirection(bool with_objective);
   double InferTraceBound(int k) const;
 
@@ -170,6 +187,10 @@ class Model {
   std::vector<double> alm_scale_;  // row scale a_i (A_s = A / a_i)
   std::vector<int> user_group_block_,
       user_group_index_;  // user constraint -> group (block, idx) or -1
+  // Position of every merged objective entry, in merged order (block,
+  // index into the block's positions).
+  std::vector<std::pair<int, int>> objective_positions_;
+  std::vector<MergedEntry> objective_keys_;  // values unused
   double c_scale_ = 1.0;
   double sense_ = 1.0;   // +1 minimise, -1 maximise (C_int = sense * C)
   double c_max_ = 0.0;   // max |C_int| entry (unscaled)

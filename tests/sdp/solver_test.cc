@@ -801,6 +801,113 @@ TEST(Solver, InvalidCallbackOptions) {
   EXPECT_NE(error.find("callback_inner_interval"), std::string::npos);
 }
 
+// Every part of a compiled problem the cache keeps: a PSD block with a
+// Stiefel pair and sphere rows, an ALM equality, an inequality with its LP
+// slack, and a dense objective drawn from `seed`.
+Problem CacheTestProblem(unsigned seed, double rhs_shift = 0.0) {
+  Problem p;
+  const int g = p.AddPsdBlock(6);
+  p.AddIdentitySubblock(g, 0, 2);
+  for (int i = 2; i < 6; ++i) {
+    const int c = p.AddConstraint(1.0);
+    p.AddConstraintEntry(c, g, i, i, 1.0);
+  }
+  const int c = p.AddConstraint(0.3 + rhs_shift);
+  p.AddConstraintEntry(c, g, 0, 2, 1.0);
+  p.AddConstraintEntry(c, g, 1, 3, 1.0);
+  p.AddInequality({{g, 2, 3, 1.0}, {g, 4, 5, 1.0}}, 0.5, /*greater=*/false);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) p.AddObjectiveEntry(g, i, j, u(rng));
+  p.AddObjectiveEntry(p.num_blocks() - 1, 0, 0, 0.5 + 0.5 * u(rng));
+  return p;
+}
+
+void ExpectSameSolve(const Solver::Summary& a, const Solution& sa,
+                     const Solver::Summary& b, const Solution& sb) {
+  EXPECT_EQ(a.termination_type, b.termination_type);
+  EXPECT_EQ(a.primal_objective, b.primal_objective);
+  EXPECT_EQ(a.dual_bound, b.dual_bound);
+  EXPECT_EQ(a.inner_iterations, b.inner_iterations);
+  ASSERT_EQ(sa.factors.size(), sb.factors.size());
+  for (size_t k = 0; k < sa.factors.size(); ++k)
+    EXPECT_EQ(sa.factors[k], sb.factors[k]);
+  EXPECT_EQ(sa.y, sb.y);
+}
+
+TEST(Solver, CacheCompilesOnlyTheObjectiveWithTheSameResult) {
+  const Solver::Options options;
+  Solver::Cache cache;
+  Solution s1;
+  Solver::Summary first;
+  Solver::Solve(options, CacheTestProblem(1), &s1, &first, &cache);
+  EXPECT_FALSE(first.compiled_from_cache);
+  EXPECT_EQ(first.termination_type, TerminationType::kConvergence)
+      << first.FullReport();
+
+  // Same constraints, a new objective of the same pattern: only the
+  // objective is compiled, and the solve is the uncached one bit for bit.
+  const Problem p2 = CacheTestProblem(2);
+  Solution cached, fresh;
+  Solver::Summary sc, sf;
+  Solver::Solve(options, p2, &cached, &sc, &cache);
+  Solver::Solve(options, p2, &fresh, &sf);
+  EXPECT_TRUE(sc.compiled_from_cache);
+  EXPECT_FALSE(sf.compiled_from_cache);
+  EXPECT_EQ(sc.termination_type, TerminationType::kConvergence)
+      << sc.FullReport();
+  EXPECT_NE(sc.primal_objective, first.primal_objective);
+  ExpectSameSolve(sc, cached, sf, fresh);
+
+  // A changed right-hand side: compiled in full, as without the cache.
+  const Problem p3 = CacheTestProblem(2, 0.05);
+  Solution c3, f3;
+  Solver::Summary sc3, sf3;
+  Solver::Solve(options, p3, &c3, &sc3, &cache);
+  Solver::Solve(options, p3, &f3, &sf3);
+  EXPECT_FALSE(sc3.compiled_from_cache);
+  ExpectSameSolve(sc3, c3, sf3, f3);
+
+  // Another objective pattern (diagonal only): compiled in full.
+  Problem p4 = CacheTestProblem(3, 0.05);
+  p4.ClearObjective();
+  for (int i = 0; i < 6; ++i) p4.AddObjectiveEntry(0, i, i, 1.0 + i);
+  Solution c4, f4;
+  Solver::Summary sc4, sf4;
+  Solver::Solve(options, p4, &c4, &sc4, &cache);
+  Solver::Solve(options, p4, &f4, &sf4);
+  EXPECT_FALSE(sc4.compiled_from_cache);
+  ExpectSameSolve(sc4, c4, sf4, f4);
+
+  // After Clear(), even the same problem compiles in full.
+  cache.Clear();
+  Solution c5;
+  Solver::Summary sc5;
+  Solver::Solve(options, p4, &c5, &sc5, &cache);
+  EXPECT_FALSE(sc5.compiled_from_cache);
+  ExpectSameSolve(sc5, c5, sf4, f4);
+}
+
+TEST(Solver, CacheRejectsANonFiniteObjective) {
+  Solver::Cache cache;
+  Solution s;
+  Solver::Summary summary;
+  Solver::Solve(Solver::Options(), CacheTestProblem(1), &s, &summary, &cache);
+  Problem bad = CacheTestProblem(1);
+  bad.ClearObjective();
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j)
+      bad.AddObjectiveEntry(0, i, j, i == 1 && j == 4 ? NAN : 1.0);
+  bad.AddObjectiveEntry(bad.num_blocks() - 1, 0, 0, 1.0);
+  Solution s2;
+  Solver::Solve(Solver::Options(), bad, &s2, &summary, &cache);
+  EXPECT_FALSE(summary.compiled_from_cache);
+  EXPECT_EQ(summary.termination_type, TerminationType::kInvalidProblem);
+  EXPECT_NE(summary.message.find("objective"), std::string::npos)
+      << summary.message;
+}
+
 }  // namespace
 }  // namespace sdp
 }  // namespace ceres_ik
