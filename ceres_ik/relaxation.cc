@@ -230,39 +230,20 @@ bool Relaxation::Build(const Skeleton& skeleton,
   }
 
   // ---- Objective (R5). ---------------------------------------------------
+  // observed_u_[j]: sum_v T_v^T u_jv, the joint's offset sum in factor
+  // coordinates.
   const int num_observed = static_cast<int>(observations.joints.size());
-  // u[j]: sum_v T_v^T u_jv, the joint's offset sum in factor coordinates.
-  std::vector<Eigen::VectorXd> u(num_observed,
-                                 Eigen::VectorXd::Zero(gram_size));
-  Eigen::VectorXd u_mean = Eigen::VectorXd::Zero(gram_size);
-  Eigen::Vector3d y_mean = Eigen::Vector3d::Zero();
-  double total_weight = 0.0;
+  out.observed_u_.assign(num_observed, Eigen::VectorXd::Zero(gram_size));
   for (int j = 0; j < num_observed; ++j) {
-    const JointObservation& o = observations.joints[j];
-    for (int k : skeleton.position_chain(o.joint)) {
+    for (int k : skeleton.position_chain(observations.joints[j].joint)) {
       const int p = skeleton.frame(k).parent;
       const int v = out.variable_of_frame_[p];
-      u[j] += out.virtual_rows_[v].transpose() *
-              (out.constant_of_frame_[p] * skeleton.frame(k).offset);
-    }
-    u_mean += o.weight * u[j];
-    y_mean += o.weight * o.position;
-    total_weight += o.weight;
-  }
-  u_mean /= total_weight;
-  y_mean /= total_weight;
-  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(gram_size, gram_size);
-  for (int j = 0; j < num_observed; ++j) {
-    const JointObservation& o = observations.joints[j];
-    Eigen::VectorXd z = -(u[j] - u_mean) * scale;
-    z.head<3>() += (o.position - y_mean) * scale;  // World rows.
-    q.selfadjointView<Eigen::Upper>().rankUpdate(z, o.weight);
-  }
-  for (int c = 0; c < gram_size; ++c) {
-    for (int r = 0; r <= c; ++r) {
-      if (q(r, c) != 0.0) problem.AddObjectiveEntry(kGramBlock, r, c, q(r, c));
+      out.observed_u_[j] +=
+          out.virtual_rows_[v].transpose() *
+          (out.constant_of_frame_[p] * skeleton.frame(k).offset);
     }
   }
+  out.SetObjective();
 
   // ---- Hinges (R2) and limits (R3). -------------------------------------
   std::vector<int> limited;  // Hinges with a chord constraint.
@@ -351,6 +332,54 @@ bool Relaxation::Build(const Skeleton& skeleton,
     }
   }
   *relaxation = std::move(out);
+  return true;
+}
+
+void Relaxation::SetObjective() {
+  const int gram_size = problem_.block_size(kGramBlock);
+  const double scale = 1.0 / length_scale_mm_;
+  const int num_observed = static_cast<int>(observations_.joints.size());
+  Eigen::VectorXd u_mean = Eigen::VectorXd::Zero(gram_size);
+  Eigen::Vector3d y_mean = Eigen::Vector3d::Zero();
+  double total_weight = 0.0;
+  for (int j = 0; j < num_observed; ++j) {
+    const JointObservation& o = observations_.joints[j];
+    u_mean += o.weight * observed_u_[j];
+    y_mean += o.weight * o.position;
+    total_weight += o.weight;
+  }
+  u_mean /= total_weight;
+  y_mean /= total_weight;
+  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(gram_size, gram_size);
+  for (int j = 0; j < num_observed; ++j) {
+    const JointObservation& o = observations_.joints[j];
+    Eigen::VectorXd z = -(observed_u_[j] - u_mean) * scale;
+    z.head<3>() += (o.position - y_mean) * scale;  // World rows.
+    q.selfadjointView<Eigen::Upper>().rankUpdate(z, o.weight);
+  }
+  problem_.ClearObjective();
+  for (int c = 0; c < gram_size; ++c) {
+    for (int r = 0; r <= c; ++r) {
+      if (q(r, c) != 0.0) {
+        problem_.AddObjectiveEntry(kGramBlock, r, c, q(r, c));
+      }
+    }
+  }
+}
+
+bool Relaxation::UpdateObservations(const Observations& observations) {
+  if (skeleton_ == nullptr ||
+      observations.joints.size() != observations_.joints.size()) {
+    return false;
+  }
+  for (size_t j = 0; j < observations.joints.size(); ++j) {
+    if (observations.joints[j].joint != observations_.joints[j].joint)
+      return false;
+  }
+  std::string error;
+  if (!ValidateObservations(*skeleton_, observations, &error)) return false;
+  observations_ = observations;
+  SetObjective();
   return true;
 }
 

@@ -100,6 +100,14 @@ class Relaxation {
                     const RelaxationOptions& options, Relaxation* relaxation,
                     std::string* error);
 
+  // Replaces the observations of a built relaxation by `observations` of
+  // the same joints in the same order (positions and weights may differ):
+  // only the objective (R5) is rebuilt; the constraints, the tie-break and
+  // the length unit stay, so sdp::Solver::Cache can reuse their compiled
+  // form. False, the relaxation unchanged, when the joints differ or the
+  // observations are invalid: then Build.
+  bool UpdateObservations(const Observations& observations);
+
   const sdp::Problem& problem() const { return problem_; }
   // Block index of the Gram matrix G in problem(); its rows are the factor
   // rows of (R1), not 3 per variable: use VirtualFactor() for rotations.
@@ -155,6 +163,9 @@ class Relaxation {
   Eigen::Vector3d OptimalRootTranslation(const Pose& pose) const;
 
  private:
+  // (R5): Q = sum_j w_j z_j z_j^T from observations_ and observed_u_.
+  void SetObjective();
+
   const Skeleton* skeleton_ = nullptr;
   Observations observations_;
   sdp::Problem problem_;
@@ -171,6 +182,9 @@ class Relaxation {
   std::vector<int> cut_variables_;  // Variable of each cut block, in order.
   std::vector<int> cut_blocks_;
   std::vector<Eigen::MatrixXd> virtual_rows_;  // T_v, 3 x gram size.
+  // Per observation: A_j = U_j^T applied to G's rows (the lifted
+  // forward kinematics of the observed joint), length units.
+  std::vector<Eigen::VectorXd> observed_u_;
 };
 
 // The 4 x 4 matrix Q(R) of (R4) (trace 1; Q = q q^T for R = R(q)).

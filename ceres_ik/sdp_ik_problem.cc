@@ -378,7 +378,7 @@ void SdpIkProblem::SolveSdp(const std::vector<int>& early_stop_iterations,
   }
   const Clock::time_point start = Clock::now();
   sdp::Solver::Solve(sdp_options, relaxation_.problem(), solution,
-                     &summary->sdp_summary);
+                     &summary->sdp_summary, &sdp_cache_);
   summary->sdp_ms = MillisecondsSince(start) - callback.time_ms();
   summary->sdp_early_stop_iterations = callback.stopped_at();
 }
@@ -397,9 +397,12 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     return false;
   }
 
-  // 1. Relaxation.
+  // 1. Relaxation. Observing the same joints as the last solve (ik_bench,
+  // tracking) changes only its objective; the SDP's cache then reuses the
+  // compiled constraints.
   Clock::time_point stage = Clock::now();
-  if (!Relaxation::Build(*skeleton_, observations, options_.relaxation,
+  if (!relaxation_.UpdateObservations(observations) &&
+      !Relaxation::Build(*skeleton_, observations, options_.relaxation,
                          &relaxation_, &error)) {
     summary->message = "relaxation: " + error;
     return false;

@@ -229,6 +229,9 @@ class SdpIkProblem {
   Options options_;
   Relaxation relaxation_;
   sdp::Solution warm_start_;
+  // The compiled constraints of relaxation_ (caller-owned scratch of
+  // sdp::Solver, kept across solves of the same observed joints).
+  sdp::Solver::Cache sdp_cache_;
 };
 
 }  // namespace ceres_ik

@@ -226,5 +226,52 @@ TEST(Relaxation, RejectsInvalidInput) {
   EXPECT_NE(error.find("length_scale_mm"), std::string::npos) << error;
 }
 
+// Same joints, new positions and weights: UpdateObservations leaves the
+// problem exactly as Build would make it (objective and constraints, bit
+// for bit); other joints or invalid observations leave it unchanged.
+TEST(Relaxation, UpdateObservationsEqualsABuild) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  const std::vector<int> joints =
+      SelectObservedJoints(skeleton, ObservedSet::kAll);
+  Random random(7);
+  const Pose a = RandomPose(skeleton, RandomPoseOptions(), &random);
+  const Pose b = RandomPose(skeleton, RandomPoseOptions(), &random);
+  const Observations first =
+      SyntheticObservations(skeleton, a, joints, 0.0, &random);
+  Observations second =
+      SyntheticObservations(skeleton, b, joints, 5.0, &random);
+  second.joints[3].weight = 2.5;
+  std::string error;
+  Relaxation updated, built;
+  ASSERT_TRUE(
+      Relaxation::Build(skeleton, first, RelaxationOptions(), &updated, &error))
+      << error;
+  ASSERT_TRUE(
+      Relaxation::Build(skeleton, second, RelaxationOptions(), &built, &error))
+      << error;
+  ASSERT_TRUE(updated.UpdateObservations(second));
+  EXPECT_TRUE(updated.problem().HasSameConstraints(built.problem()));
+  const auto& u = updated.problem().objective_entries();
+  const auto& v = built.problem().objective_entries();
+  ASSERT_EQ(u.size(), v.size());
+  for (size_t i = 0; i < u.size(); ++i) {
+    EXPECT_EQ(u[i].row, v[i].row);
+    EXPECT_EQ(u[i].col, v[i].col);
+    EXPECT_EQ(u[i].value, v[i].value) << i;
+  }
+  EXPECT_EQ(updated.OptimalRootTranslation(b), built.OptimalRootTranslation(b));
+
+  // Fewer joints, or a NaN: false, the relaxation keeps `second`.
+  Observations fewer = second;
+  fewer.joints.pop_back();
+  EXPECT_FALSE(updated.UpdateObservations(fewer));
+  Observations nan = second;
+  nan.joints[0].position.x() = NAN;
+  EXPECT_FALSE(updated.UpdateObservations(nan));
+  EXPECT_EQ(updated.problem().objective_entries()[0].value, v[0].value);
+  Relaxation empty;
+  EXPECT_FALSE(empty.UpdateObservations(second));
+}
+
 }  // namespace
 }  // namespace ceres_ik

@@ -267,6 +267,43 @@ TEST(SdpIkProblem, NextSolveStartsColdAfterAFallbackFoundThePose) {
   EXPECT_GT(from_rounding, 0);
 }
 
+// One SdpIkProblem for many poses of the same observed joints (ik_bench,
+// tracking) compiles the relaxation's constraints once; each solve is the
+// one a fresh SdpIkProblem makes (warm start off, so they start alike).
+TEST(SdpIkProblem, SolvesOfTheSameJointsReuseTheCompiledRelaxation) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  SdpIkProblem::Options options = DeterministicOptions();
+  options.warm_start = false;
+  SdpIkProblem reused(&skeleton, options);
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Pose truth;
+    const Observations observations =
+        Synthetic(skeleton, seed, ObservedSet::kAll, 0.0, &truth);
+    SdpIkProblem fresh(&skeleton, options);
+    SdpIkProblem::Summary a, b;
+    Pose pa, pb;
+    ASSERT_TRUE(reused.Solve(observations, &pa, &a));
+    ASSERT_TRUE(fresh.Solve(observations, &pb, &b));
+    EXPECT_EQ(a.sdp_summary.compiled_from_cache, seed > 1);
+    EXPECT_FALSE(b.sdp_summary.compiled_from_cache);
+    EXPECT_EQ(a.objective_f_mm2, b.objective_f_mm2) << "seed " << seed;
+    EXPECT_EQ(a.sdp_lower_bound_mm2, b.sdp_lower_bound_mm2);
+    EXPECT_EQ(a.sdp_summary.inner_iterations, b.sdp_summary.inner_iterations);
+    EXPECT_EQ(pa.angles, pb.angles);
+  }
+  // Only the first five joints observed: the tie-break fixes the DOFs of
+  // the other fingers, so the relaxation is built and compiled anew.
+  Pose truth;
+  Observations few = Synthetic(skeleton, 4, ObservedSet::kAll, 0.0, &truth);
+  few.joints.resize(5);
+  SdpIkProblem::Summary summary;
+  Pose pose;
+  ASSERT_TRUE(reused.Solve(few, &pose, &summary));
+  EXPECT_GT(summary.num_fixed_dofs, 0);
+  EXPECT_FALSE(summary.sdp_summary.compiled_from_cache);
+  EXPECT_EQ(summary.status, SdpIkProblem::Status::kCertifiedGlobalOptimum);
+}
+
 TEST(SdpIkProblem, AddToProblemLetsUsersAddTheirOwnResiduals) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
   Pose truth;
