@@ -836,57 +836,50 @@ void ExpectSameSolve(const Solver::Summary& a, const Solution& sa,
   EXPECT_EQ(sa.y, sb.y);
 }
 
+// Solves `p` with `cache` and without; the two must agree bit for bit.
+// Returns the cached solve's summary.
+Solver::Summary SolveWithAndWithoutCache(const Problem& p,
+                                         Solver::Cache* cache) {
+  Solution cached, fresh;
+  Solver::Summary sc, sf;
+  Solver::Solve(Solver::Options(), p, &cached, &sc, cache);
+  Solver::Solve(Solver::Options(), p, &fresh, &sf);
+  EXPECT_FALSE(sf.compiled_from_cache);
+  ExpectSameSolve(sc, cached, sf, fresh);
+  return sc;
+}
+
 TEST(Solver, CacheCompilesOnlyTheObjectiveWithTheSameResult) {
-  const Solver::Options options;
   Solver::Cache cache;
-  Solution s1;
-  Solver::Summary first;
-  Solver::Solve(options, CacheTestProblem(1), &s1, &first, &cache);
+  const Solver::Summary first =
+      SolveWithAndWithoutCache(CacheTestProblem(1), &cache);
   EXPECT_FALSE(first.compiled_from_cache);
   EXPECT_EQ(first.termination_type, TerminationType::kConvergence)
       << first.FullReport();
 
   // Same constraints, a new objective of the same pattern: only the
   // objective is compiled, and the solve is the uncached one bit for bit.
-  const Problem p2 = CacheTestProblem(2);
-  Solution cached, fresh;
-  Solver::Summary sc, sf;
-  Solver::Solve(options, p2, &cached, &sc, &cache);
-  Solver::Solve(options, p2, &fresh, &sf);
-  EXPECT_TRUE(sc.compiled_from_cache);
-  EXPECT_FALSE(sf.compiled_from_cache);
-  EXPECT_EQ(sc.termination_type, TerminationType::kConvergence)
-      << sc.FullReport();
-  EXPECT_NE(sc.primal_objective, first.primal_objective);
-  ExpectSameSolve(sc, cached, sf, fresh);
+  const Solver::Summary second =
+      SolveWithAndWithoutCache(CacheTestProblem(2), &cache);
+  EXPECT_TRUE(second.compiled_from_cache);
+  EXPECT_EQ(second.termination_type, TerminationType::kConvergence)
+      << second.FullReport();
+  EXPECT_NE(second.primal_objective, first.primal_objective);
 
   // A changed right-hand side: compiled in full, as without the cache.
-  const Problem p3 = CacheTestProblem(2, 0.05);
-  Solution c3, f3;
-  Solver::Summary sc3, sf3;
-  Solver::Solve(options, p3, &c3, &sc3, &cache);
-  Solver::Solve(options, p3, &f3, &sf3);
-  EXPECT_FALSE(sc3.compiled_from_cache);
-  ExpectSameSolve(sc3, c3, sf3, f3);
+  EXPECT_FALSE(SolveWithAndWithoutCache(CacheTestProblem(2, 0.05), &cache)
+                   .compiled_from_cache);
 
   // Another objective pattern (diagonal only): compiled in full.
-  Problem p4 = CacheTestProblem(3, 0.05);
-  p4.ClearObjective();
-  for (int i = 0; i < 6; ++i) p4.AddObjectiveEntry(0, i, i, 1.0 + i);
-  Solution c4, f4;
-  Solver::Summary sc4, sf4;
-  Solver::Solve(options, p4, &c4, &sc4, &cache);
-  Solver::Solve(options, p4, &f4, &sf4);
-  EXPECT_FALSE(sc4.compiled_from_cache);
-  ExpectSameSolve(sc4, c4, sf4, f4);
+  Problem diagonal = CacheTestProblem(3, 0.05);
+  diagonal.ClearObjective();
+  for (int i = 0; i < 6; ++i) diagonal.AddObjectiveEntry(0, i, i, 1.0 + i);
+  EXPECT_FALSE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
+  EXPECT_TRUE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
 
   // After Clear(), even the same problem compiles in full.
   cache.Clear();
-  Solution c5;
-  Solver::Summary sc5;
-  Solver::Solve(options, p4, &c5, &sc5, &cache);
-  EXPECT_FALSE(sc5.compiled_from_cache);
-  ExpectSameSolve(sc5, c5, sf4, f4);
+  EXPECT_FALSE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
 }
 
 TEST(Solver, CacheRejectsANonFiniteObjective) {
