@@ -182,8 +182,9 @@ class Relaxation {
   std::vector<int> cut_variables_;  // Variable of each cut block, in order.
   std::vector<int> cut_blocks_;
   std::vector<Eigen::MatrixXd> virtual_rows_;  // T_v, 3 x gram size.
-  // Per observation: A_j = U_j^T applied to G's rows (the lifted
-  // forward kinematics of the observed joint), length units.
+  // Per observation j: u_j, the observed joint's offsets summed along its
+  // chain in factor coordinates (A_j = u_j^T Y, the lifted forward
+  // kinematics of (R5)), mm.
   std::vector<Eigen::VectorXd> observed_u_;
 };
 

@@ -60,8 +60,8 @@ class Model {
   // Replaces the objective of a model built from a problem with the same
   // constraints as `problem` (Problem::HasSameConstraints: the caller's
   // check) by problem's objective, as Build would compile it, bit for bit.
-  // False, the model then unusable until the next Build, when the objective
-  // has another sparsity pattern or is not finite.
+  // False, the model unchanged, when the objective has another sparsity
+  // pattern or a non-finite entry (the caller then builds anew).
   bool ReplaceObjective(const Problem& problem);
 
   // ---- Layout of the factor vector.
