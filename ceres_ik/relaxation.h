@@ -182,9 +182,9 @@ class Relaxation {
   std::vector<int> cut_variables_;  // Variable of each cut block, in order.
   std::vector<int> cut_blocks_;
   std::vector<Eigen::MatrixXd> virtual_rows_;  // T_v, 3 x gram size.
-  // Per observation j: u_j, the observed joint's offsets summed along its
-  // chain in factor coordinates (A_j = u_j^T Y, the lifted forward
-  // kinematics of (R5)), mm.
+  // Per observation j: u_j of (R5), the joint's offsets summed along its
+  // chain in the coordinates of G's rows (its position relative to the
+  // root is linear in G through u_j), mm.
   std::vector<Eigen::VectorXd> observed_u_;
 };
 
