@@ -1300,6 +1300,11 @@ bool SolveRun::InnerCallbacks::Continue(int iterations,
 
 Solver::Cache::Cache() : impl_(new Impl) {}
 Solver::Cache::~Cache() = default;
+Solver::Cache::Cache(const Cache&) : impl_(new Impl) {}
+Solver::Cache& Solver::Cache::operator=(const Cache& other) {
+  if (this != &other) Clear();
+  return *this;
+}
 Solver::Cache::Cache(Cache&&) noexcept = default;
 Solver::Cache& Solver::Cache::operator=(Cache&&) noexcept = default;
 void Solver::Cache::Clear() {

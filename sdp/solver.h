@@ -297,8 +297,10 @@ class Solver {
    public:
     Cache();
     ~Cache();
-    Cache(const Cache&) = delete;
-    Cache& operator=(const Cache&) = delete;
+    // A copy starts empty (the cache is scratch, so that its owners, e.g.
+    // SdpIkProblem, stay copyable).
+    Cache(const Cache&);
+    Cache& operator=(const Cache&);
     Cache(Cache&&) noexcept;
     Cache& operator=(Cache&&) noexcept;
     // Forgets the compiled problem (the next solve compiles in full).

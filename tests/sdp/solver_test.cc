@@ -877,6 +877,11 @@ TEST(Solver, CacheCompilesOnlyTheObjectiveWithTheSameResult) {
   EXPECT_FALSE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
   EXPECT_TRUE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
 
+  // A copy starts empty; the original keeps its compiled problem.
+  Solver::Cache copy = cache;
+  EXPECT_FALSE(SolveWithAndWithoutCache(diagonal, &copy).compiled_from_cache);
+  EXPECT_TRUE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
+
   // After Clear(), even the same problem compiles in full.
   cache.Clear();
   EXPECT_FALSE(SolveWithAndWithoutCache(diagonal, &cache).compiled_from_cache);
