@@ -35,13 +35,21 @@ class ShiftedNegativeOp {
   double rho_;
 };
 
-MinEigenResult Dense(const Eigen::SparseMatrix<double>& S) {
+MinEigenResult Dense(const Eigen::SparseMatrix<double>& S,
+                     double vector_below) {
   MinEigenResult result;
   const Eigen::MatrixXd dense = Eigen::MatrixXd(S);
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(dense);
+  result.used_dense = true;
+  // The values first: the same tridiagonal QR as with eigenvectors, without
+  // accumulating the rotations (the values agree to round-off, ~1e-15
+  // relative); the full decomposition only when the vector is wanted.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(dense,
+                                                    Eigen::EigenvaluesOnly);
+  result.value = es.eigenvalues()(0);
+  if (!(result.value < vector_below)) return result;
+  es.compute(dense);
   result.value = es.eigenvalues()(0);
   result.vector = es.eigenvectors().col(0);
-  result.used_dense = true;
   return result;
 }
 
@@ -62,7 +70,8 @@ MinEigenResult MinEigenpair(const Eigen::SparseMatrix<double>& S,
                             const MinEigenOptions& options) {
   CHECK_EQ(S.rows(), S.cols());
   const int n = static_cast<int>(S.rows());
-  if (n <= options.dense_max_size || n <= 3) return Dense(S);
+  if (n <= options.dense_max_size || n <= 3)
+    return Dense(S, options.vector_below);
 
   // rho >= lambda_max(S), plus a margin so rho*I - S is positive definite
   // and its top eigenvalue is well separated from zero.
@@ -75,7 +84,7 @@ MinEigenResult MinEigenpair(const Eigen::SparseMatrix<double>& S,
                options.lanczos_tolerance);
   if (eigs.info() != Spectra::CompInfo::Successful) {
     VLOG(1) << "Lanczos did not converge (n = " << n << "); dense fallback";
-    return Dense(S);
+    return Dense(S, options.vector_below);
   }
   MinEigenResult result;
   result.used_dense = false;
@@ -106,7 +115,7 @@ MinEigenResult MinEigenpair(const Eigen::SparseMatrix<double>& S,
   }
   VLOG(1) << "Lanczos value " << result.value
           << " not verified by LDL^T; dense fallback (n = " << n << ")";
-  return Dense(S);
+  return Dense(S, options.vector_below);
 }
 
 }  // namespace sdp

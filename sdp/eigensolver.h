@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <limits>
 
 namespace ceres_ik {
 namespace sdp {
@@ -25,11 +26,17 @@ struct MinEigenOptions {
   int lanczos_max_iterations = 2000;
   // Lanczos subspace dimension (clamped to [3, n]).
   int lanczos_subspace = 24;
+  // The dense solver computes the eigenvector only when the value is below
+  // this (otherwise MinEigenResult::vector is empty): the eigenvalues alone
+  // cost ~1/4 of the full decomposition (n = 50: 1.9 vs 0.4 M instructions),
+  // and the solver needs the vector only for a saddle escape.
+  double vector_below = std::numeric_limits<double>::infinity();
 };
 
 struct MinEigenResult {
   // A value v with v <= lambda_min(S) up to round-off (rigorous lower value
-  // after verification), and an approximate unit eigenvector.
+  // after verification), and an approximate unit eigenvector (empty from
+  // the dense solver when value >= MinEigenOptions::vector_below).
   double value = 0.0;
   Eigen::VectorXd vector;
   bool used_dense = true;

@@ -509,6 +509,10 @@ void SolveRun::PrepareLoop() {
   inner_ = use_trust_region ? static_cast<InnerSolver*>(&trust_region_)
                             : static_cast<InnerSolver*>(&lbfgs_);
   cert_tol_ = options_.certificate_tolerance * (1.0 + model_.c_max());
+  // EscapeSaddle uses a block's eigenvector only below this value, so the
+  // dense eigensolver skips it above (theta1's certificates: 6.8 -> ~2 M
+  // instructions; the same values, vectors and paths).
+  eig_options_.vector_below = -cert_tol_ / model_.c_scale();
   grad_tol_level_ = options_.gradient_tolerance;
   manifold_ = UseManifold();
   summary_->constraints_on_manifold = manifold_;

@@ -52,6 +52,26 @@ TEST(MinEigenpair, DenseMatchesEigen) {
   }
 }
 
+// MinEigenOptions::vector_below: the dense solver returns the value alone
+// above it (the solver needs the vector only for a saddle escape) and the
+// full pair below it.
+TEST(MinEigenpair, DenseVectorOnlyBelowThreshold) {
+  const Eigen::SparseMatrix<double> S = RandomSymmetric(50, 3, 7);
+  const double lmin = DenseMin(S);
+  MinEigenOptions opts;
+  opts.vector_below = lmin - 1.0;
+  const MinEigenResult above = MinEigenpair(S, opts);
+  EXPECT_TRUE(above.used_dense);
+  EXPECT_NEAR(above.value, lmin, kDenseTolerance);
+  EXPECT_EQ(above.vector.size(), 0);
+  opts.vector_below = lmin + 1.0;
+  const MinEigenResult below = MinEigenpair(S, opts);
+  EXPECT_NEAR(below.value, lmin, kDenseTolerance);
+  ASSERT_EQ(below.vector.size(), 50);
+  EXPECT_NEAR(below.vector.norm(), 1.0, 1e-12);
+  EXPECT_LT((S * below.vector - lmin * below.vector).norm(), 1e-9);
+}
+
 TEST(MinEigenpair, LanczosMatchesDenseAndIsALowerValue) {
   for (unsigned seed = 1; seed <= 3; ++seed) {
     const Eigen::SparseMatrix<double> S = RandomSymmetric(300, 4, seed);
