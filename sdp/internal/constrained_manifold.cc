@@ -36,6 +36,16 @@ constexpr double kAcceptFeasibility = 1e-10;
 constexpr int kRetractionSteps = 10;
 // Then up to this many refactorisations at the trial point (Newton).
 constexpr int kRetractionNewton = 1;
+// ... only when the chord steps ended with a scaled ||h|| up to this (times
+// 1 + ||b||): from farther, 2 Newton steps never reached the acceptance
+// residual (theta1, truss1/3/4: every one of the 12 such trials failed;
+// those that passed started from <= 1.2e-4), and the trial factorisation
+// costs as much as ~5 chord steps.
+constexpr double kNewtonReach = 1e-3;
+// A chord step that keeps more than this fraction of ||h|| above that
+// residual ends the chord steps of a trial retraction (its linear rate would
+// not bring ||h|| below kNewtonReach in the steps left: the trial fails).
+constexpr double kChordStall = 0.8;
 constexpr int kRestorationSteps = 30;
 
 // The Frobenius-sphere group of block b (or null): Applicable allows a trace
@@ -335,8 +345,8 @@ void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
   Solve(z_, y);
 }
 
-double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
-                                    int steps) {
+double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol, int steps,
+                                    double stall_above) {
   Eigen::VectorXd h;
   double res = Residual(*xt, &h);
   for (int s = 0; s < steps && res > tol; ++s) {
@@ -349,9 +359,11 @@ double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
     Eigen::VectorXd h_try;
     const double r = Residual(x_try_, &h_try);
     if (!(r < res)) break;  // round-off floor or divergence: keep the best
+    const bool stalled = r > stall_above && r > kChordStall * res;
     xt->swap(x_try_);
     h.swap(h_try);
     res = r;
+    if (stalled) break;
   }
   return res;
 }
@@ -459,6 +471,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   // A trial point is kept with a residual up to this (its f corrected by
   // -y^T h); the restoration aims at feas.
   const double accept_feas = kAcceptFeasibility * (1.0 + model_.b().norm());
+  const double newton_reach = kNewtonReach * (1.0 + model_.b().norm());
   // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
   {
     Eigen::VectorXd xt = *x, h;
@@ -509,9 +522,9 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
     xt = *x + eta;
     model_.Retract(&xt);
-    double r = projector_.Restore(&xt, feas, kRetractionSteps);
+    double r = projector_.Restore(&xt, feas, kRetractionSteps, newton_reach);
     for (int s = 0;
-         s < kRetractionNewton && std::isfinite(r) && r > accept_feas; ++s) {
+         s < kRetractionNewton && r > accept_feas && r <= newton_reach; ++s) {
       ++factorizations_;
       if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
       r = trial_projector_.Restore(&xt, feas, 2);

@@ -32,6 +32,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCholesky>
+#include <limits>
 #include <vector>
 
 #include "sdp/internal/clock.h"
@@ -71,9 +72,11 @@ class ConstraintProjector {
   void Multipliers(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
                    Eigen::VectorXd* y);
   // Chord Gauss-Newton steps xt <- R_b(xt - P_b J(xt)^T G^{-1} h(xt)) with
-  // the factor of the last Factorize, until ||h|| <= tol or `steps` steps;
+  // the factor of the last Factorize, until ||h|| <= tol, `steps` steps, or
+  // a step above stall_above that keeps more than kChordStall of ||h||;
   // returns ||h|| at exit (+inf if non-finite).
-  double Restore(Eigen::VectorXd* xt, double tol, int steps);
+  double Restore(Eigen::VectorXd* xt, double tol, int steps,
+                 double stall_above = std::numeric_limits<double>::infinity());
   // One Gauss-Newton step with the factor of the last Factorize (at *xt),
   // shortened (1/2, 1/4, ..., 1/1024) until ||h|| falls below `res`, for a
   // start far from M where the full step overshoots; returns ||h|| at exit

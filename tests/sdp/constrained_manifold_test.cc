@@ -213,6 +213,71 @@ TEST(ConstrainedManifold, StiefelProjectionIsTangentToTheConstraints) {
   }
 }
 
+// Restore's stall_above: above that residual a chord step that keeps more
+// than 0.8 of ||h|| (kChordStall) is the last one (a trial retraction that
+// would fail anyway); below it, or with the default, all steps run. The
+// reference is the same chord steps taken one at a time.
+TEST(ConstrainedManifold, ChordStepsStopWhenTheyStall) {
+  // |eta| / |Y| of the trial (0.3 and more: the first chord step does not
+  // reduce ||h|| at all from this start; 0.2 contracts, then stalls).
+  constexpr double kTrialStep = 0.2;
+  const Problem problem = ThetaProblem(9, Cycle(9));
+  internal::Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  for (int k = 0; k < model.num_blocks(); ++k) model.set_rank(k, 3);
+  model.Layout();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x0(model.num_vars());
+  for (int i = 0; i < x0.size(); ++i) x0(i) = gauss(rng);
+  model.Retract(&x0);
+  internal::ConstraintProjector projector(model);
+  // Onto M by Newton steps, then a long tangent step off it (a trial point
+  // of the trust region) and its chord steps with the base point's factor.
+  Eigen::VectorXd h;
+  for (int s = 0; s < 30 && projector.Residual(x0, &h) > 1e-13; ++s) {
+    ASSERT_TRUE(projector.Factorize(x0, 0.0));
+    projector.Restore(&x0, 1e-13, 1);
+  }
+  ASSERT_LE(projector.Residual(x0, &h), 1e-12);
+  ASSERT_TRUE(projector.Factorize(x0, 0.0));
+  Eigen::VectorXd eta(model.num_vars());
+  for (int i = 0; i < eta.size(); ++i) eta(i) = gauss(rng);
+  model.Project(x0, &eta);
+  projector.Project(x0, &eta);
+  x0 += (kTrialStep * x0.norm() / eta.norm()) * eta;
+  model.Retract(&x0);
+  // The chord steps, one at a time, and where they stall.
+  Eigen::VectorXd x = x0;
+  double res = projector.Residual(x, &h);
+  const double res0 = res;
+  int stall_step = -1;
+  std::vector<double> after;  // ||h|| after each of 10 steps
+  for (int s = 0; s < 10; ++s) {
+    const double r = projector.Restore(&x, 0.0, 1);
+    if (stall_step < 0 && r < res && r > 0.8 * res) stall_step = s;
+    after.push_back(r);
+    res = r;
+  }
+  ASSERT_GT(res0, after[0]);
+  Eigen::VectorXd xa = x0;
+  EXPECT_EQ(projector.Restore(&xa, 0.0, 10), after[9]);
+  Eigen::VectorXd xb = x0;
+  EXPECT_EQ(projector.Restore(&xb, 0.0, 10, 1e300), after[9]);
+  Eigen::VectorXd xc = x0;
+  const double stalled = projector.Restore(&xc, 0.0, 10, 0.0);
+  if (stall_step >= 0) {
+    EXPECT_EQ(stalled, after[stall_step]);
+  } else {
+    EXPECT_EQ(stalled, after[9]);
+  }
+  // This start stalls within the 10 steps (x0's factor is far from the
+  // Jacobian's as the chord steps move), so both branches above are not
+  // the same test.
+  EXPECT_GE(stall_step, 0);
+}
+
 TEST(ConstrainedManifold, DeterministicForASeed) {
   const Problem p = ThetaProblem(9, Cycle(9));
   Solution a, b;
