@@ -47,6 +47,8 @@ constexpr double kNewtonReach = 1e-3;
 // not bring ||h|| below kNewtonReach in the steps left: the trial fails).
 constexpr double kChordStall = 0.8;
 constexpr int kRestorationSteps = 30;
+// Most CG steps TruncatedCg records for ReplayCg (theta1: 1-3 per step).
+constexpr int kMaxReplaySteps = 64;
 
 // The Frobenius-sphere group of block b (or null): Applicable allows a trace
 // group only as the block's one group.
@@ -429,6 +431,9 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
   const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
   double rr = r_.squaredNorm();
   const int cap = std::min(kMaxCgSteps, nv);
+  cg_dhd_.clear();
+  replay_valid_ = true;
+  replay_radius_ = radius_;
   const auto to_boundary = [&](const Eigen::VectorXd& d,
                                const Eigen::VectorXd& hd) {
     // tau >= 0 with |eta + tau d| = radius.
@@ -444,6 +449,17 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
   for (int j = 0; j < cap; ++j) {
     ApplyHessian(x, d_, &hd_);
     const double dhd = d_.dot(hd_);
+    if (j < kMaxReplaySteps) {
+      if (static_cast<int>(cg_d_.size()) <= j) {
+        cg_d_.emplace_back();
+        cg_hd_.emplace_back();
+      }
+      cg_d_[j] = d_;
+      cg_hd_[j] = hd_;
+      cg_dhd_.push_back(dhd);
+    } else {
+      replay_valid_ = false;
+    }
     if (!(dhd > 0.0)) {
       to_boundary(d_, hd_);
       return;
@@ -459,6 +475,48 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
     const double rr_new = r_.squaredNorm();
     if (std::sqrt(rr_new) <= target) return;
     d_ = -r_ + (rr_new / rr) * d_;
+    rr = rr_new;
+  }
+}
+
+void ConstrainedManifoldSolver::ReplayCg(Eigen::VectorXd* eta,
+                                         Eigen::VectorXd* heta) const {
+  const int nv = model_.num_vars();
+  eta->setZero(nv);
+  heta->setZero(nv);
+  // The residual r and rr = |r|^2 (alpha = rr / d^T H d) as in TruncatedCg.
+  Eigen::VectorXd r = grad_;
+  double rr = r.squaredNorm();
+  const double g0 = std::sqrt(rr);
+  const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
+  const auto to_boundary = [&](const Eigen::VectorXd& d,
+                               const Eigen::VectorXd& hd) {
+    const double ed = eta->dot(d), dd = d.squaredNorm(),
+                 ee = eta->squaredNorm();
+    const double tau =
+        (-ed +
+         std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
+        std::max(1e-300, dd);
+    *eta += tau * d;
+    *heta += tau * hd;
+  };
+  for (size_t j = 0; j < cg_dhd_.size(); ++j) {
+    const Eigen::VectorXd& d = cg_d_[j];
+    const Eigen::VectorXd& hd = cg_hd_[j];
+    if (!(cg_dhd_[j] > 0.0)) {
+      to_boundary(d, hd);
+      return;
+    }
+    const double alpha = rr / cg_dhd_[j];
+    if ((*eta + alpha * d).norm() >= radius_) {
+      to_boundary(d, hd);
+      return;
+    }
+    *eta += alpha * d;
+    *heta += alpha * hd;
+    r += alpha * hd;
+    const double rr_new = r.squaredNorm();
+    if (std::sqrt(rr_new) <= target) return;
     rr = rr_new;
   }
 }
@@ -502,6 +560,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     res.licq_failed = true;
     return res;
   }
+  replay_valid_ = false;
   *y = y_;
   const double xnorm = x->norm();
   const double max_radius = 2.0 * xnorm;
@@ -518,7 +577,11 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     if (res.iterations >= max_iterations || Clock::now() > deadline) break;
     if (radius_ < 1e-14 * xnorm) break;
     ++res.iterations;
-    TruncatedCg(*x, &eta, &heta);
+    if (replay_valid_ && radius_ < replay_radius_) {
+      ReplayCg(&eta, &heta);
+    } else {
+      TruncatedCg(*x, &eta, &heta);
+    }
     const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
     xt = *x + eta;
     model_.Retract(&xt);
@@ -549,6 +612,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
       radius_ = std::min(2.0 * radius_, max_radius);
     }
     if (!accept) continue;
+    replay_valid_ = false;  // a new point
     if (!Linearize(xt)) {
       // LICQ fails at the new point: stop at the last good one.
       res.licq_failed = true;

@@ -163,6 +163,11 @@ class ConstrainedManifoldSolver {
   // Steihaug-Toint CG on Hess eta = -grad within radius_.
   void TruncatedCg(const Eigen::VectorXd& x, Eigen::VectorXd* eta,
                    Eigen::VectorXd* heta);
+  // The same CG after a rejected trial (same x, gradient and Hessian, a
+  // smaller radius) takes the recorded steps up to the new boundary: cut
+  // them there without Hessian-vector products (TrustRegionSolver::
+  // ReplayPcg without the preconditioner); the same eta.
+  void ReplayCg(Eigen::VectorXd* eta, Eigen::VectorXd* heta) const;
 
   const Model& model_;
   ConstraintProjector projector_;
@@ -175,6 +180,12 @@ class ConstrainedManifoldSolver {
   long cg_iterations_ = 0;
   long factorizations_ = 0;
   Eigen::VectorXd r_, d_, hd_;  // CG scratch
+  // TruncatedCg's steps (direction, Hess direction, d^T H d), for ReplayCg;
+  // complete when replay_valid_ (at most kMaxReplaySteps).
+  std::vector<Eigen::VectorXd> cg_d_, cg_hd_;
+  std::vector<double> cg_dhd_;
+  bool replay_valid_ = false;
+  double replay_radius_ = 0.0;
 };
 
 }  // namespace internal

@@ -10,6 +10,9 @@ namespace internal {
 namespace {
 // Smallest radius an inner solve starts from, relative to sqrt(sum_k n_k).
 constexpr double kMinStartRadius = 1e-8;
+// Most CG steps TruncatedPcg records for ReplayPcg (theta1's solves after
+// a rejection: 1-6).
+constexpr int kMaxReplaySteps = 64;
 }  // namespace
 
 TrustRegionSolver::TrustRegionSolver(const Model& model,
@@ -41,12 +44,26 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
   dlt_ = -z_;
   const int max_cg = std::min(nv, 500);
   const double rad2 = radius_ * radius_;
+  cg_steps_.clear();
+  replay_valid_ = true;
+  replay_radius_ = radius_;
   for (int cg = 0; cg < max_cg; ++cg) {
     hessian_.Apply(dlt_, &hd_);
     ++cg_iterations_;
     const double kappa = dlt_.dot(hd_);
     const double alpha = z_r / kappa;
     const double e_pe_new = e_pe + 2.0 * alpha * e_pd + alpha * alpha * d_pd;
+    if (cg < kMaxReplaySteps) {
+      if (static_cast<int>(cg_d_.size()) <= cg) {
+        cg_d_.emplace_back();
+        cg_hd_.emplace_back();
+      }
+      cg_d_[cg] = dlt_;
+      cg_hd_[cg] = hd_;
+      cg_steps_.push_back({kappa, alpha, e_pe, e_pd, d_pd});
+    } else {
+      replay_valid_ = false;
+    }
     if (kappa <= 0.0 || e_pe_new >= rad2) {
       const double tau =
           (-e_pd + std::sqrt(e_pd * e_pd + d_pd * (rad2 - e_pe))) / d_pd;
@@ -69,6 +86,34 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
     e_pd = beta * (e_pd + alpha * d_pd);
     d_pd = z_r + beta * beta * d_pd;
   }
+  return e_pe;
+}
+
+double TrustRegionSolver::ReplayPcg(Eigen::VectorXd* eta,
+                                    Eigen::VectorXd* heta) {
+  const int nv = model_.num_vars();
+  eta->setZero(nv);
+  heta->setZero(nv);
+  const double rad2 = radius_ * radius_;
+  double e_pe = 0.0;
+  for (size_t j = 0; j < cg_steps_.size(); ++j) {
+    const CgStep& s = cg_steps_[j];
+    const double e_pe_new =
+        s.e_pe + 2.0 * s.alpha * s.e_pd + s.alpha * s.alpha * s.d_pd;
+    replayed_work_ += 2;
+    if (s.kappa <= 0.0 || e_pe_new >= rad2) {
+      const double tau =
+          (-s.e_pd + std::sqrt(s.e_pd * s.e_pd + s.d_pd * (rad2 - s.e_pe))) /
+          s.d_pd;
+      *eta += tau * cg_d_[j];
+      *heta += tau * cg_hd_[j];
+      return s.e_pe + 2.0 * tau * s.e_pd + tau * tau * s.d_pd;
+    }
+    e_pe = e_pe_new;
+    *eta += s.alpha * cg_d_[j];
+    *heta += s.alpha * cg_hd_[j];
+  }
+  // The recorded solve ended inside (residual target): so does this one.
   return e_pe;
 }
 
@@ -124,8 +169,8 @@ bool TrustRegionSolver::Amortized() const {
             : static_cast<double>(b.prow.size());
     hv += 4.0 * (visited + b.cidx.size()) * b.rank;
   }
-  return static_cast<double>(cg_iterations_ + preconditioner_applies_ -
-                             work_at_setup_) *
+  return static_cast<double>(cg_iterations_ + preconditioner_applies_ +
+                             replayed_work_ - work_at_setup_) *
              hv >=
          preconditioner_.setup_flops();
 }
@@ -158,6 +203,7 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     prec_valid_ = false;
   }
   Eigen::VectorXd eta(nv), heta(nv), x_new(nv), grad_new(nv), res_new;
+  replay_valid_ = false;  // new y or sigma: another Hessian
   for (int it = 0; it < max_iterations; ++it) {
     g = grad_e;
     model_.Project(*x, &g);
@@ -202,11 +248,16 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
             *x, sigma,
             options_.preconditioner_curvature * hessian_.CurvatureScale());
         x_prec_size_ = nv;
-        work_at_setup_ = cg_iterations_ + preconditioner_applies_;
+        work_at_setup_ =
+            cg_iterations_ + preconditioner_applies_ + replayed_work_;
+        replay_valid_ = false;
       }
     }
     if (prec_valid_) {
-      eta_norm2 = TruncatedPcg(*x, g, &eta, &heta);
+      eta_norm2 =
+          options_.replay_rejected && replay_valid_ && radius_ < replay_radius_
+              ? ReplayPcg(&eta, &heta)
+              : TruncatedPcg(*x, g, &eta, &heta);
     } else {
       const long cg_before = cg_iterations_;
       TruncatedCg(g, &eta, &heta);
@@ -231,6 +282,7 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
       radius_ = std::min(2.0 * radius_, delta_bar);
     }
     if (rho > 0.1 && std::isfinite(f_new) && model_decrease > 0.0) {
+      replay_valid_ = false;
       ++prec_age_;
       x->swap(x_new);
       grad_e.swap(grad_new);

@@ -5,6 +5,7 @@
 #define CERES_IK_SDP_INTERNAL_TRUST_REGION_H_
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "sdp/internal/hessian.h"
 #include "sdp/internal/inner_solver.h"
@@ -30,6 +31,10 @@ struct TrustRegionOptions {
   // Stall test every stall_window steps (0: none), see Minimize.
   int stall_window = 20;
   double stall_fraction = 0.05;
+  // After a rejected step, cut the recorded preconditioned CG path at the
+  // smaller radius instead of running the CG again (ReplayPcg; the same
+  // steps, no Hessian-vector products).
+  bool replay_rejected = true;
 };
 
 class TrustRegionSolver : public InnerSolver {
@@ -49,6 +54,8 @@ class TrustRegionSolver : public InnerSolver {
 
   // Hessian-vector products so far, over all calls.
   long cg_iterations() const { return cg_iterations_; }
+  // CG steps taken from a recorded path after a rejection (ReplayPcg).
+  long replayed_steps() const { return replayed_work_ / 2; }
   // Work so far in Hessian-vector products: products, preconditioner
   // applications (about one product each on the IK relaxations) and
   // preconditioner set-ups (about 25 products each, measured 160 us against
@@ -70,6 +77,12 @@ class TrustRegionSolver : public InnerSolver {
   // M-norm recurrences); x is the current iterate. Returns ||eta||_M^2.
   double TruncatedPcg(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
                       Eigen::VectorXd* eta, Eigen::VectorXd* heta);
+  // After a rejected step (same x, g, Hessian and M, a smaller radius) the
+  // preconditioned CG would take the same steps up to the new boundary:
+  // TruncatedPcg records them (up to kMaxReplaySteps) and ReplayPcg cuts
+  // the recorded path at the current radius without a Hessian-vector
+  // product. Returns ||eta||_M^2, the same value and eta as TruncatedPcg.
+  double ReplayPcg(Eigen::VectorXd* eta, Eigen::VectorXd* heta);
 
   // The work since the last preconditioner set-up (Hessian-vector products
   // and applications, at an estimate of the flops of one product) is at
@@ -97,6 +110,16 @@ class TrustRegionSolver : public InnerSolver {
   // Ranks (num_vars) and work (products + applications) at the last set-up.
   int x_prec_size_ = -1;
   long work_at_setup_ = 0;
+  // The recorded CG steps of the last TruncatedPcg (ReplayPcg): per step
+  // its direction, Hess direction, and the scalars of the boundary test.
+  struct CgStep {
+    double kappa, alpha, e_pe, e_pd, d_pd;
+  };
+  std::vector<CgStep> cg_steps_;
+  std::vector<Eigen::VectorXd> cg_d_, cg_hd_;
+  bool replay_valid_ = false;
+  double replay_radius_ = 0.0;
+  long replayed_work_ = 0;
   // Stall test state (Minimize).
   double window_start_ = 0.0, window_best_ = 0.0, window_f_ = 0.0;
   double f_start_ = 0.0;

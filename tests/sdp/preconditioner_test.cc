@@ -1,6 +1,7 @@
 #include "sdp/internal/preconditioner.h"
 
 #include <Eigen/Dense>
+#include <chrono>
 #include <random>
 #include <string>
 #include <utility>
@@ -8,6 +9,7 @@
 
 #include "gtest/gtest.h"
 #include "sdp/internal/model.h"
+#include "sdp/internal/trust_region.h"
 #include "sdp/problem.h"
 #include "sdp/sdpa_io.h"
 #include "tests/sdp/theta_problem.h"
@@ -165,6 +167,49 @@ TEST(PenaltyPreconditioner, FilledFactorGoesDense) {
   for (int i = 0; i < 16; ++i)
     for (int j = i + 1; j < 16; ++j) edges.emplace_back(i, j);
   CheckTraceSphere(16, edges, true);
+}
+
+// TrustRegionOptions::replay_rejected: after a rejected step the
+// preconditioned CG path recorded at the larger radius is cut at the new
+// one. A random theta graph (trace sphere, 30 vertices) from a random
+// point at sigma = 100: the same iterates, steps and result as running the
+// CG again, with fewer Hessian-vector products.
+TEST(PenaltyPreconditioner, ReplayAfterRejectionTakesTheSameSteps) {
+  std::mt19937 rng(5);
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 30; ++i)
+    for (int j = i + 1; j < 30; ++j)
+      if (rng() % 100 < 20) edges.emplace_back(i, j);
+  const Problem problem = ThetaProblem(30, edges);
+  Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  model.set_rank(0, 8);
+  model.Layout();
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::VectorXd x0(model.num_vars());
+  for (int i = 0; i < x0.size(); ++i) x0(i) = g(rng);
+  model.Retract(&x0);
+  const Eigen::VectorXd y = Eigen::VectorXd::Zero(model.num_alm());
+  Eigen::VectorXd x[2];
+  InnerResult res[2];
+  long products[2], replayed[2];
+  for (int replay = 0; replay < 2; ++replay) {
+    TrustRegionOptions options;
+    options.replay_rejected = replay == 1;
+    TrustRegionSolver solver(model, options);
+    x[replay] = x0;
+    res[replay] =
+        solver.Minimize(&x[replay], y, 100.0, 1e-10, 60,
+                        Clock::now() + std::chrono::seconds(10), nullptr);
+    products[replay] = solver.cg_iterations();
+    replayed[replay] = solver.replayed_steps();
+  }
+  EXPECT_EQ(replayed[0], 0);
+  EXPECT_GT(replayed[1], 0);
+  EXPECT_EQ(res[0].iterations, res[1].iterations);
+  EXPECT_EQ(x[0], x[1]);
+  EXPECT_EQ(products[0], products[1] + replayed[1]);
 }
 
 TEST(PenaltyPreconditioner, NotUsedWithoutConstraints) {
