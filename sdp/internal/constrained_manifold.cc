@@ -577,7 +577,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     if (res.iterations >= max_iterations || Clock::now() > deadline) break;
     if (radius_ < 1e-14 * xnorm) break;
     ++res.iterations;
-    if (replay_valid_ && radius_ < replay_radius_) {
+    if (replay_rejected_ && replay_valid_ && radius_ < replay_radius_) {
       ReplayCg(&eta, &heta);
     } else {
       TruncatedCg(*x, &eta, &heta);
@@ -613,12 +613,18 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     }
     if (!accept) continue;
     replay_valid_ = false;  // a new point
-    if (!Linearize(xt)) {
+    // Linearize the new point where it stays: the Hessian keeps a reference
+    // to its point (AugmentedLagrangianHessian::Linearize), and xt is the
+    // next trial point (linearized at xt and then swapped, the base
+    // projection in every Hessian-vector product was that of the previous
+    // iterate or of a rejected trial point).
+    x->swap(xt);
+    if (!Linearize(*x)) {
       // LICQ fails at the new point: stop at the last good one.
+      x->swap(xt);
       res.licq_failed = true;
       break;
     }
-    x->swap(xt);
     *y = y_;
     gnorm = grad_.norm();
   }

@@ -154,6 +154,12 @@ class ConstrainedManifoldSolver {
   long cg_iterations() const { return cg_iterations_; }
   long factorizations() const { return factorizations_; }
   void ResetRadius() { radius_ = 0.0; }
+  // ReplayCg after a rejected trial (default on; off: the CG runs again).
+  void set_replay_rejected(bool on) { replay_rejected_ = on; }
+  // The Hessian's point is the caller's iterate (the x of Minimize).
+  bool HessianAt(const Eigen::VectorXd& x) const {
+    return hessian_.point() == &x;
+  }
 
  private:
   // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x_.
@@ -184,7 +190,7 @@ class ConstrainedManifoldSolver {
   // complete when replay_valid_ (at most kMaxReplaySteps).
   std::vector<Eigen::VectorXd> cg_d_, cg_hd_;
   std::vector<double> cg_dhd_;
-  bool replay_valid_ = false;
+  bool replay_valid_ = false, replay_rejected_ = true;
   double replay_radius_ = 0.0;
 };
 

@@ -33,6 +33,8 @@ class AugmentedLagrangianHessian {
 
   // *out = Hess L[u] (a tangent vector).
   void Apply(const Eigen::VectorXd& u, Eigen::VectorXd* out);
+  // The point of the last Linearize (referenced, not copied).
+  const Eigen::VectorXd* point() const { return x_; }
 
  private:
   const Model& model_;

@@ -4,6 +4,7 @@
 // rule, determinism and the option checks.
 #include "sdp/internal/constrained_manifold.h"
 
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <string>
@@ -276,6 +277,52 @@ TEST(ConstrainedManifold, ChordStepsStopWhenTheyStall) {
   // Jacobian's as the chord steps move), so both branches above are not
   // the same test.
   EXPECT_GE(stall_step, 0);
+}
+
+// After a rejected trial the CG's recorded steps are cut at the smaller
+// radius (ReplayCg): the same trust-region path bit for bit as running the
+// CG again, with fewer Hessian-vector products. It also needs the Hessian
+// to stay at the current iterate across trials (before, it referenced the
+// vector that became the next trial point: replayed and fresh steps then
+// differed from the first rejection on). A random graph on 30 vertices,
+// where trials fail (LICQ degrades near the optimum).
+TEST(ConstrainedManifold, ReplayAfterRejectionTakesTheSameSteps) {
+  std::mt19937 rng(1);
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 30; ++i)
+    for (int j = i + 1; j < 30; ++j)
+      if (rng() % 100 < 20) edges.emplace_back(i, j);
+  const Problem problem = ThetaProblem(30, edges);
+  internal::Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  model.set_rank(0, 8);
+  model.Layout();
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x0(model.num_vars());
+  for (int i = 0; i < x0.size(); ++i) x0(i) = gauss(rng);
+  model.Retract(&x0);
+  Eigen::VectorXd x[2], y[2];
+  internal::ConstrainedResult res[2];
+  long products[2];
+  for (int replay = 0; replay < 2; ++replay) {
+    internal::ConstrainedManifoldSolver solver(model);
+    solver.set_replay_rejected(replay == 1);
+    x[replay] = x0;
+    res[replay] =
+        solver.Minimize(&x[replay], &y[replay], 1e-9, 200,
+                        internal::Clock::now() + std::chrono::seconds(10));
+    products[replay] = solver.cg_iterations();
+    // The Hessian references the iterate, not the trial-point vector the
+    // accepted point was linearized in before it was swapped into x.
+    EXPECT_TRUE(solver.HessianAt(x[replay]));
+  }
+  EXPECT_GT(res[0].iterations, 5);
+  EXPECT_EQ(res[0].iterations, res[1].iterations);
+  EXPECT_EQ(res[0].licq_failed, res[1].licq_failed);
+  EXPECT_EQ(x[0], x[1]);
+  EXPECT_EQ(y[0], y[1]);
+  EXPECT_LT(products[1], products[0]);
 }
 
 TEST(ConstrainedManifold, DeterministicForASeed) {
