@@ -239,7 +239,16 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     double eta_norm2 = -1.0;  // ||eta||_M^2 when preconditioned
     if (options_.preconditioner && model_.num_alm() > 0 &&
         (prec_wanted_ || options_.preconditioner_min_cg_iterations == 0)) {
-      if (!prec_valid_ || sigma != prec_sigma_ ||
+      // With a dense factorisation a new sigma, like a refresh, waits until
+      // the set-up has paid for itself (Amortized): a preconditioner formed
+      // at the previous sigma is still positive definite, and on theta2
+      // (m = 497) 3 of 12 set-ups came from sigma changes alone (1.78 ->
+      // 1.58 G instructions, 804 -> 768 CG steps). A sparse one (cheap) is
+      // formed on every new sigma as before: with the rule for all, the IK
+      // hand_all_noisy_2 took 1059 instead of 978 TR steps.
+      const bool new_sigma =
+          sigma != prec_sigma_ && (!preconditioner_.dense() || Amortized());
+      if (!prec_valid_ || new_sigma ||
           (prec_age_ >= options_.preconditioner_refresh && Amortized())) {
         prec_age_ = 0;
         prec_sigma_ = sigma;

@@ -60,8 +60,12 @@ class TrustRegionSolver : public InnerSolver {
   // applications (about one product each on the IK relaxations) and
   // preconditioner set-ups (about 25 products each, measured 160 us against
   // 7 us on the IK hand).
+  // Replayed CG steps (ReplayPcg) count as the products and applications
+  // they stand in for, so that decisions based on this balance (the
+  // Newton-KKT polish, Amortized) do not depend on the replay.
   double work() const {
-    return static_cast<double>(cg_iterations_ + preconditioner_applies_) +
+    return static_cast<double>(cg_iterations_ + preconditioner_applies_ +
+                               replayed_work_) +
            25.0 * static_cast<double>(preconditioner_setups_);
   }
   void ResetRadius() { radius_ = 0.0; }
