@@ -36,7 +36,19 @@ constexpr double kAcceptFeasibility = 1e-10;
 constexpr int kRetractionSteps = 10;
 // Then up to this many refactorisations at the trial point (Newton).
 constexpr int kRetractionNewton = 1;
+// ... only when the chord steps ended with a scaled ||h|| up to this (times
+// 1 + ||b||): from farther, 2 Newton steps never reached the acceptance
+// residual (theta1, truss1/3/4: every one of the 12 such trials failed;
+// those that passed started from <= 1.2e-4), and the trial factorisation
+// costs as much as ~5 chord steps.
+constexpr double kNewtonReach = 1e-3;
+// A chord step that keeps more than this fraction of ||h|| above that
+// residual ends the chord steps of a trial retraction (its linear rate would
+// not bring ||h|| below kNewtonReach in the steps left: the trial fails).
+constexpr double kChordStall = 0.8;
 constexpr int kRestorationSteps = 30;
+// Most CG steps TruncatedCg records for ReplayCg (theta1: 1-3 per step).
+constexpr int kMaxReplaySteps = 64;
 
 // The Frobenius-sphere group of block b (or null): Applicable allows a trace
 // group only as the block's one group.
@@ -335,8 +347,8 @@ void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
   Solve(z_, y);
 }
 
-double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
-                                    int steps) {
+double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol, int steps,
+                                    double stall_above) {
   Eigen::VectorXd h;
   double res = Residual(*xt, &h);
   for (int s = 0; s < steps && res > tol; ++s) {
@@ -349,9 +361,11 @@ double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol,
     Eigen::VectorXd h_try;
     const double r = Residual(x_try_, &h_try);
     if (!(r < res)) break;  // round-off floor or divergence: keep the best
+    const bool stalled = r > stall_above && r > kChordStall * res;
     xt->swap(x_try_);
     h.swap(h_try);
     res = r;
+    if (stalled) break;
   }
   return res;
 }
@@ -417,6 +431,9 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
   const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
   double rr = r_.squaredNorm();
   const int cap = std::min(kMaxCgSteps, nv);
+  cg_dhd_.clear();
+  replay_valid_ = true;
+  replay_radius_ = radius_;
   const auto to_boundary = [&](const Eigen::VectorXd& d,
                                const Eigen::VectorXd& hd) {
     // tau >= 0 with |eta + tau d| = radius.
@@ -432,6 +449,17 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
   for (int j = 0; j < cap; ++j) {
     ApplyHessian(x, d_, &hd_);
     const double dhd = d_.dot(hd_);
+    if (j < kMaxReplaySteps) {
+      if (static_cast<int>(cg_d_.size()) <= j) {
+        cg_d_.emplace_back();
+        cg_hd_.emplace_back();
+      }
+      cg_d_[j] = d_;
+      cg_hd_[j] = hd_;
+      cg_dhd_.push_back(dhd);
+    } else {
+      replay_valid_ = false;
+    }
     if (!(dhd > 0.0)) {
       to_boundary(d_, hd_);
       return;
@@ -451,6 +479,48 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
   }
 }
 
+void ConstrainedManifoldSolver::ReplayCg(Eigen::VectorXd* eta,
+                                         Eigen::VectorXd* heta) const {
+  const int nv = model_.num_vars();
+  eta->setZero(nv);
+  heta->setZero(nv);
+  // The residual r and rr = |r|^2 (alpha = rr / d^T H d) as in TruncatedCg.
+  Eigen::VectorXd r = grad_;
+  double rr = r.squaredNorm();
+  const double g0 = std::sqrt(rr);
+  const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
+  const auto to_boundary = [&](const Eigen::VectorXd& d,
+                               const Eigen::VectorXd& hd) {
+    const double ed = eta->dot(d), dd = d.squaredNorm(),
+                 ee = eta->squaredNorm();
+    const double tau =
+        (-ed +
+         std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
+        std::max(1e-300, dd);
+    *eta += tau * d;
+    *heta += tau * hd;
+  };
+  for (size_t j = 0; j < cg_dhd_.size(); ++j) {
+    const Eigen::VectorXd& d = cg_d_[j];
+    const Eigen::VectorXd& hd = cg_hd_[j];
+    if (!(cg_dhd_[j] > 0.0)) {
+      to_boundary(d, hd);
+      return;
+    }
+    const double alpha = rr / cg_dhd_[j];
+    if ((*eta + alpha * d).norm() >= radius_) {
+      to_boundary(d, hd);
+      return;
+    }
+    *eta += alpha * d;
+    *heta += alpha * hd;
+    r += alpha * hd;
+    const double rr_new = r.squaredNorm();
+    if (std::sqrt(rr_new) <= target) return;
+    rr = rr_new;
+  }
+}
+
 ConstrainedResult ConstrainedManifoldSolver::Minimize(
     Eigen::VectorXd* x, Eigen::VectorXd* y, double tolerance,
     int max_iterations, Clock::time_point deadline) {
@@ -459,6 +529,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   // A trial point is kept with a residual up to this (its f corrected by
   // -y^T h); the restoration aims at feas.
   const double accept_feas = kAcceptFeasibility * (1.0 + model_.b().norm());
+  const double newton_reach = kNewtonReach * (1.0 + model_.b().norm());
   // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
   {
     Eigen::VectorXd xt = *x, h;
@@ -489,6 +560,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     res.licq_failed = true;
     return res;
   }
+  replay_valid_ = false;
   *y = y_;
   const double xnorm = x->norm();
   const double max_radius = 2.0 * xnorm;
@@ -505,13 +577,17 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     if (res.iterations >= max_iterations || Clock::now() > deadline) break;
     if (radius_ < 1e-14 * xnorm) break;
     ++res.iterations;
-    TruncatedCg(*x, &eta, &heta);
+    if (replay_rejected_ && replay_valid_ && radius_ < replay_radius_) {
+      ReplayCg(&eta, &heta);
+    } else {
+      TruncatedCg(*x, &eta, &heta);
+    }
     const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
     xt = *x + eta;
     model_.Retract(&xt);
-    double r = projector_.Restore(&xt, feas, kRetractionSteps);
+    double r = projector_.Restore(&xt, feas, kRetractionSteps, newton_reach);
     for (int s = 0;
-         s < kRetractionNewton && std::isfinite(r) && r > accept_feas; ++s) {
+         s < kRetractionNewton && r > accept_feas && r <= newton_reach; ++s) {
       ++factorizations_;
       if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
       r = trial_projector_.Restore(&xt, feas, 2);
@@ -536,12 +612,19 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
       radius_ = std::min(2.0 * radius_, max_radius);
     }
     if (!accept) continue;
-    if (!Linearize(xt)) {
+    replay_valid_ = false;  // a new point
+    // Linearize the new point where it stays: the Hessian keeps a reference
+    // to its point (AugmentedLagrangianHessian::Linearize), and xt is the
+    // next trial point (linearized at xt and then swapped, the base
+    // projection in every Hessian-vector product was that of the previous
+    // iterate or of a rejected trial point).
+    x->swap(xt);
+    if (!Linearize(*x)) {
       // LICQ fails at the new point: stop at the last good one.
+      x->swap(xt);
       res.licq_failed = true;
       break;
     }
-    x->swap(xt);
     *y = y_;
     gnorm = grad_.norm();
   }

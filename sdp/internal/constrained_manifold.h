@@ -32,6 +32,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCholesky>
+#include <limits>
 #include <vector>
 
 #include "sdp/internal/clock.h"
@@ -71,9 +72,11 @@ class ConstraintProjector {
   void Multipliers(const Eigen::VectorXd& x, const Eigen::VectorXd& g,
                    Eigen::VectorXd* y);
   // Chord Gauss-Newton steps xt <- R_b(xt - P_b J(xt)^T G^{-1} h(xt)) with
-  // the factor of the last Factorize, until ||h|| <= tol or `steps` steps;
+  // the factor of the last Factorize, until ||h|| <= tol, `steps` steps, or
+  // a step above stall_above that keeps more than kChordStall of ||h||;
   // returns ||h|| at exit (+inf if non-finite).
-  double Restore(Eigen::VectorXd* xt, double tol, int steps);
+  double Restore(Eigen::VectorXd* xt, double tol, int steps,
+                 double stall_above = std::numeric_limits<double>::infinity());
   // One Gauss-Newton step with the factor of the last Factorize (at *xt),
   // shortened (1/2, 1/4, ..., 1/1024) until ||h|| falls below `res`, for a
   // start far from M where the full step overshoots; returns ||h|| at exit
@@ -151,6 +154,12 @@ class ConstrainedManifoldSolver {
   long cg_iterations() const { return cg_iterations_; }
   long factorizations() const { return factorizations_; }
   void ResetRadius() { radius_ = 0.0; }
+  // ReplayCg after a rejected trial (default on; off: the CG runs again).
+  void set_replay_rejected(bool on) { replay_rejected_ = on; }
+  // The Hessian's point is the caller's iterate (the x of Minimize).
+  bool HessianAt(const Eigen::VectorXd& x) const {
+    return hessian_.point() == &x;
+  }
 
  private:
   // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x_.
@@ -160,6 +169,11 @@ class ConstrainedManifoldSolver {
   // Steihaug-Toint CG on Hess eta = -grad within radius_.
   void TruncatedCg(const Eigen::VectorXd& x, Eigen::VectorXd* eta,
                    Eigen::VectorXd* heta);
+  // The same CG after a rejected trial (same x, gradient and Hessian, a
+  // smaller radius) takes the recorded steps up to the new boundary: cut
+  // them there without Hessian-vector products (TrustRegionSolver::
+  // ReplayPcg without the preconditioner); the same eta.
+  void ReplayCg(Eigen::VectorXd* eta, Eigen::VectorXd* heta) const;
 
   const Model& model_;
   ConstraintProjector projector_;
@@ -172,6 +186,12 @@ class ConstrainedManifoldSolver {
   long cg_iterations_ = 0;
   long factorizations_ = 0;
   Eigen::VectorXd r_, d_, hd_;  // CG scratch
+  // TruncatedCg's steps (direction, Hess direction, d^T H d), for ReplayCg;
+  // complete when replay_valid_ (at most kMaxReplaySteps).
+  std::vector<Eigen::VectorXd> cg_d_, cg_hd_;
+  std::vector<double> cg_dhd_;
+  bool replay_valid_ = false, replay_rejected_ = true;
+  double replay_radius_ = 0.0;
 };
 
 }  // namespace internal

@@ -4,6 +4,7 @@
 // rule, determinism and the option checks.
 #include "sdp/internal/constrained_manifold.h"
 
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <string>
@@ -211,6 +212,117 @@ TEST(ConstrainedManifold, StiefelProjectionIsTangentToTheConstraints) {
     projector.Project(x, &ppv);
     EXPECT_LE((ppv - pv).norm(), 1e-10 * scale);
   }
+}
+
+// Restore's stall_above: above that residual a chord step that keeps more
+// than 0.8 of ||h|| (kChordStall) is the last one (a trial retraction that
+// would fail anyway); below it, or with the default, all steps run. The
+// reference is the same chord steps taken one at a time.
+TEST(ConstrainedManifold, ChordStepsStopWhenTheyStall) {
+  // |eta| / |Y| of the trial (0.3 and more: the first chord step does not
+  // reduce ||h|| at all from this start; 0.2 contracts, then stalls).
+  constexpr double kTrialStep = 0.2;
+  const Problem problem = ThetaProblem(9, Cycle(9));
+  internal::Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  for (int k = 0; k < model.num_blocks(); ++k) model.set_rank(k, 3);
+  model.Layout();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x0(model.num_vars());
+  for (int i = 0; i < x0.size(); ++i) x0(i) = gauss(rng);
+  model.Retract(&x0);
+  internal::ConstraintProjector projector(model);
+  // Onto M by Newton steps, then a long tangent step off it (a trial point
+  // of the trust region) and its chord steps with the base point's factor.
+  Eigen::VectorXd h;
+  for (int s = 0; s < 30 && projector.Residual(x0, &h) > 1e-13; ++s) {
+    ASSERT_TRUE(projector.Factorize(x0, 0.0));
+    projector.Restore(&x0, 1e-13, 1);
+  }
+  ASSERT_LE(projector.Residual(x0, &h), 1e-12);
+  ASSERT_TRUE(projector.Factorize(x0, 0.0));
+  Eigen::VectorXd eta(model.num_vars());
+  for (int i = 0; i < eta.size(); ++i) eta(i) = gauss(rng);
+  model.Project(x0, &eta);
+  projector.Project(x0, &eta);
+  x0 += (kTrialStep * x0.norm() / eta.norm()) * eta;
+  model.Retract(&x0);
+  // The chord steps, one at a time, and where they stall.
+  Eigen::VectorXd x = x0;
+  double res = projector.Residual(x, &h);
+  const double res0 = res;
+  int stall_step = -1;
+  std::vector<double> after;  // ||h|| after each of 10 steps
+  for (int s = 0; s < 10; ++s) {
+    const double r = projector.Restore(&x, 0.0, 1);
+    if (stall_step < 0 && r < res && r > 0.8 * res) stall_step = s;
+    after.push_back(r);
+    res = r;
+  }
+  ASSERT_GT(res0, after[0]);
+  Eigen::VectorXd xa = x0;
+  EXPECT_EQ(projector.Restore(&xa, 0.0, 10), after[9]);
+  Eigen::VectorXd xb = x0;
+  EXPECT_EQ(projector.Restore(&xb, 0.0, 10, 1e300), after[9]);
+  Eigen::VectorXd xc = x0;
+  const double stalled = projector.Restore(&xc, 0.0, 10, 0.0);
+  if (stall_step >= 0) {
+    EXPECT_EQ(stalled, after[stall_step]);
+  } else {
+    EXPECT_EQ(stalled, after[9]);
+  }
+  // This start stalls within the 10 steps (x0's factor is far from the
+  // Jacobian's as the chord steps move), so both branches above are not
+  // the same test.
+  EXPECT_GE(stall_step, 0);
+}
+
+// After a rejected trial the CG's recorded steps are cut at the smaller
+// radius (ReplayCg): the same trust-region path bit for bit as running the
+// CG again, with fewer Hessian-vector products. It also needs the Hessian
+// to stay at the current iterate across trials (before, it referenced the
+// vector that became the next trial point: replayed and fresh steps then
+// differed from the first rejection on). A random graph on 30 vertices,
+// where trials fail (LICQ degrades near the optimum).
+TEST(ConstrainedManifold, ReplayAfterRejectionTakesTheSameSteps) {
+  std::mt19937 rng(1);
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 30; ++i)
+    for (int j = i + 1; j < 30; ++j)
+      if (rng() % 100 < 20) edges.emplace_back(i, j);
+  const Problem problem = ThetaProblem(30, edges);
+  internal::Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  model.set_rank(0, 8);
+  model.Layout();
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x0(model.num_vars());
+  for (int i = 0; i < x0.size(); ++i) x0(i) = gauss(rng);
+  model.Retract(&x0);
+  Eigen::VectorXd x[2], y[2];
+  internal::ConstrainedResult res[2];
+  long products[2];
+  for (int replay = 0; replay < 2; ++replay) {
+    internal::ConstrainedManifoldSolver solver(model);
+    solver.set_replay_rejected(replay == 1);
+    x[replay] = x0;
+    res[replay] =
+        solver.Minimize(&x[replay], &y[replay], 1e-9, 200,
+                        internal::Clock::now() + std::chrono::seconds(10));
+    products[replay] = solver.cg_iterations();
+    // The Hessian references the iterate, not the trial-point vector the
+    // accepted point was linearized in before it was swapped into x.
+    EXPECT_TRUE(solver.HessianAt(x[replay]));
+  }
+  EXPECT_GT(res[0].iterations, 5);
+  EXPECT_EQ(res[0].iterations, res[1].iterations);
+  EXPECT_EQ(res[0].licq_failed, res[1].licq_failed);
+  EXPECT_EQ(x[0], x[1]);
+  EXPECT_EQ(y[0], y[1]);
+  EXPECT_LT(products[1], products[0]);
 }
 
 TEST(ConstrainedManifold, DeterministicForASeed) {
