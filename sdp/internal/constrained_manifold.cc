@@ -12,6 +12,19 @@ namespace internal {
 
 namespace {
 
+// The Steihaug-Toint exit: eta += tau d (and heta += tau H d) with tau >= 0
+// such that |eta + tau d| = radius.
+void StepToBoundary(double radius, const Eigen::VectorXd& d,
+                    const Eigen::VectorXd& hd, Eigen::VectorXd* eta,
+                    Eigen::VectorXd* heta) {
+  const double ed = eta->dot(d), dd = d.squaredNorm(), ee = eta->squaredNorm();
+  const double tau =
+      (-ed + std::sqrt(std::max(0.0, ed * ed + dd * (radius * radius - ee)))) /
+      std::max(1e-300, dd);
+  *eta += tau * d;
+  *heta += tau * hd;
+}
+
 // rho regularisation of the trust region (the f round-off near the optimum).
 constexpr double kRhoRegularization = 1e3;
 // Relative CG residual floor (theta2: 17909 CG steps without, 305 with).
@@ -436,15 +449,7 @@ void ConstrainedManifoldSolver::TruncatedCg(const Eigen::VectorXd& x,
   replay_radius_ = radius_;
   const auto to_boundary = [&](const Eigen::VectorXd& d,
                                const Eigen::VectorXd& hd) {
-    // tau >= 0 with |eta + tau d| = radius.
-    const double ed = eta->dot(d), dd = d.squaredNorm(),
-                 ee = eta->squaredNorm();
-    const double tau =
-        (-ed +
-         std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
-        std::max(1e-300, dd);
-    *eta += tau * d;
-    *heta += tau * hd;
+    StepToBoundary(radius_, d, hd, eta, heta);
   };
   for (int j = 0; j < cap; ++j) {
     ApplyHessian(x, d_, &hd_);
@@ -491,14 +496,7 @@ void ConstrainedManifoldSolver::ReplayCg(Eigen::VectorXd* eta,
   const double target = g0 * std::max(kCgFloor, std::min(0.1, g0));
   const auto to_boundary = [&](const Eigen::VectorXd& d,
                                const Eigen::VectorXd& hd) {
-    const double ed = eta->dot(d), dd = d.squaredNorm(),
-                 ee = eta->squaredNorm();
-    const double tau =
-        (-ed +
-         std::sqrt(std::max(0.0, ed * ed + dd * (radius_ * radius_ - ee)))) /
-        std::max(1e-300, dd);
-    *eta += tau * d;
-    *heta += tau * hd;
+    StepToBoundary(radius_, d, hd, eta, heta);
   };
   for (size_t j = 0; j < cg_dhd_.size(); ++j) {
     const Eigen::VectorXd& d = cg_d_[j];
