@@ -1,6 +1,7 @@
 #include "sdp/internal/preconditioner.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <tuple>
 #include <vector>
 
@@ -19,6 +20,15 @@ constexpr double kMaxJacobianRatio = 2.0;
 // sparse).
 constexpr double kDenseFill = 0.35;
 constexpr int kMinDenseGram = 100, kMaxDenseGram = 2000;
+// A dense factor is computed and applied in single precision when c / sigma
+// >= kSingleMargin * FLT_EPSILON * max_a G_aa. With G~ = G + E the matrix
+// the rounded factor and solves stand for, I - J^T G~^{-1} J is positive
+// definite iff c / sigma I + E is: the backward error E of the single
+// precision Cholesky and solves (observed ~ FLT_EPSILON max_a G_aa times a
+// small factor; the worst-case bound m^2 FLT_EPSILON is far off) must stay
+// below the regularisation c / sigma. theta2's set-ups have c / sigma >= 2e-3
+// max_a G_aa, qap5's >= 1e-3; a set-up below the margin is in double.
+constexpr double kSingleMargin = 1e3;
 }  // namespace
 
 void PenaltyPreconditioner::BuildStructure() {
@@ -171,8 +181,7 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
   dense_active_ = dense_;
   if (dense_) {
     setup_flops_ = m * (m + 1.0) * (m + 2.0) / 6.0;
-    dense_llt_.compute(Eigen::MatrixXd(gram_));
-    return dense_llt_.info() == Eigen::Success;
+    return FactorizeDense(c / sigma);
   }
   if (gram_.nonZeros() != analyzed_nonzeros_) {
     llt_.analyzePattern(gram_);
@@ -199,6 +208,19 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
   return llt_.info() == Eigen::Success;
 }
 
+bool PenaltyPreconditioner::FactorizeDense(double regularization) {
+  const Eigen::MatrixXd gram(gram_);
+  single_ = regularization >=
+            kSingleMargin * FLT_EPSILON * gram.diagonal().maxCoeff();
+  if (single_) {
+    dense_llt_single_.compute(gram.cast<float>());
+    if (dense_llt_single_.info() == Eigen::Success) return true;
+    single_ = false;  // not positive definite in single precision
+  }
+  dense_llt_.compute(gram);
+  return dense_llt_.info() == Eigen::Success;
+}
+
 void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
                                   Eigen::VectorXd* z) {
   // w = G^{-1} J_t r with G = P^T L L^T P, without temporaries.
@@ -215,7 +237,12 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
     }
     w_(a) = s;
   }
-  if (dense_active_) {
+  if (dense_active_ && single_) {
+    // CG stays in double: only the preconditioner is approximate.
+    w_single_ = w_.cast<float>();
+    dense_llt_single_.solveInPlace(w_single_);
+    w_ = w_single_.cast<double>();
+  } else if (dense_active_) {
     dense_llt_.solveInPlace(w_);
   } else {
     const auto& perm = llt_.permutationP().indices();

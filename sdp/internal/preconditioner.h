@@ -4,7 +4,8 @@
 // J_t the Jacobian of A(YY^T) with tangent-projected rows, applied through
 // the Woodbury identity
 //   M^{-1} = I - J_t^T (c / sigma I + J_t J_t^T)^{-1} J_t
-// with a sparse Cholesky factorisation of the m x m matrix. The penalty term
+// with a sparse Cholesky factorisation of the m x m matrix (dense, in single
+// precision where that is safe, when the sparse factor fills). The penalty term
 // sigma J_t^T J_t of the Hessian (eq. 4) is what makes the subproblems
 // ill-conditioned as sigma grows; c is the curvature scale of the rest.
 // A projected row of J is supported on the row groups its constraint
@@ -43,6 +44,8 @@ class PenaltyPreconditioner {
   bool project_output() const { return project_output_; }
   // The current factorisation is dense (its sparse one filled, Setup).
   bool dense() const { return dense_active_; }
+  // The current dense factor is in single precision (Setup).
+  bool single_precision() const { return dense_active_ && single_; }
   // Flops of the last Setup's factorisation: m^3 / 3 dense, sum_j c_j^2
   // sparse (c_j the nonzeros of column j of the factor).
   double setup_flops() const { return setup_flops_; }
@@ -50,6 +53,9 @@ class PenaltyPreconditioner {
  private:
   // The sparsity pattern of J_t for the current ranks.
   void BuildStructure();
+  // Dense Cholesky of gram_ = c / sigma I + J_t J_t^T (regularization =
+  // c / sigma), in single precision where kSingleMargin allows.
+  bool FactorizeDense(double regularization);
 
   // Contribution v <Y_i, Y_j> of a position to a constraint (v includes the
   // factor 2 of an off-diagonal entry).
@@ -82,6 +88,11 @@ class PenaltyPreconditioner {
   bool dense_ = false, dense_active_ = false;
   double setup_flops_ = 0.0;
   Eigen::LLT<Eigen::MatrixXd> dense_llt_;
+  // The dense factor in single precision where that is safe (Setup):
+  // half the set-up and triangular-solve cost (theta2, Sec. 7.10).
+  bool single_ = false;
+  Eigen::LLT<Eigen::MatrixXf> dense_llt_single_;
+  Eigen::VectorXf w_single_;
   std::vector<RowMatrix> scratch_;  // per block, n_k x r_k, kept zero
   Eigen::VectorXd w_, u_;
 };

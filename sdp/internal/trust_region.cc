@@ -157,10 +157,10 @@ void TrustRegionSolver::TruncatedCg(const Eigen::VectorXd& g,
   }
 }
 
-bool TrustRegionSolver::Amortized() const {
-  // Flops of one Hessian-vector product: 4 per visited position and factor
-  // column (both triangles, 2 S U and the penalty term), the low-rank
-  // objective's 4 n q per column, and ~10 per variable for the rest.
+double TrustRegionSolver::ProductFlops() const {
+  // 4 per visited position and factor column (both triangles, 2 S U and the
+  // penalty term), the low-rank objective's 4 n q per column, and ~10 per
+  // variable for the rest.
   double hv = 10.0 * model_.num_vars();
   for (const Block& b : model_.blocks()) {
     const double visited =
@@ -169,10 +169,25 @@ bool TrustRegionSolver::Amortized() const {
             : static_cast<double>(b.prow.size());
     hv += 4.0 * (visited + b.cidx.size()) * b.rank;
   }
+  return hv;
+}
+
+bool TrustRegionSolver::Amortized() const {
   return static_cast<double>(cg_iterations_ + preconditioner_applies_ +
                              replayed_work_ - work_at_setup_) *
-             hv >=
+             ProductFlops() >=
          preconditioner_.setup_flops();
+}
+
+bool TrustRegionSolver::RenewalDue() const {
+  if (pcg_runs_ == 0) return false;
+  // The set-up at its double-precision flops also for a single-precision
+  // factor (half the flops): at half, theta2 seeds 1-5 took 1-8% more
+  // instructions.
+  const double setup = preconditioner_.setup_flops() / ProductFlops();
+  const double since = static_cast<double>(
+      cg_iterations_ + preconditioner_applies_ - real_work_at_setup_);
+  return static_cast<double>(last_pcg_work_) * pcg_runs_ >= setup + since;
 }
 
 InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
@@ -195,9 +210,10 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
   // ran away (hinf2: objective 10.97 -> 8e-5 within one level).
   radius_ = std::max(radius_, kMinStartRadius * delta_bar);
   // Formed anew in every solve, unless its set-up has not paid for itself
-  // yet (Amortized) at the same ranks; it is then applied as a stale one
-  // (projected).
-  if (prec_valid_ && x_prec_size_ == nv && !Amortized()) {
+  // yet (Amortized) or it is dense (RenewalDue decides) at the same ranks;
+  // it is then applied as a stale one (projected).
+  if (prec_valid_ && x_prec_size_ == nv &&
+      (preconditioner_.dense() || !Amortized())) {
     prec_age_ = std::max(prec_age_, 1);
   } else {
     prec_valid_ = false;
@@ -239,17 +255,22 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
     double eta_norm2 = -1.0;  // ||eta||_M^2 when preconditioned
     if (options_.preconditioner && model_.num_alm() > 0 &&
         (prec_wanted_ || options_.preconditioner_min_cg_iterations == 0)) {
-      // With a dense factorisation a new sigma, like a refresh, waits until
-      // the set-up has paid for itself (Amortized): a preconditioner formed
-      // at the previous sigma is still positive definite, and on theta2
-      // (m = 497) 3 of 12 set-ups came from sigma changes alone (1.78 ->
-      // 1.58 G instructions, 804 -> 768 CG steps). A sparse one (cheap) is
-      // formed on every new sigma as before: with the rule for all, the IK
-      // hand_all_noisy_2 took 1059 instead of 978 TR steps.
-      const bool new_sigma =
-          sigma != prec_sigma_ && (!preconditioner_.dense() || Amortized());
-      if (!prec_valid_ || new_sigma ||
-          (prec_age_ >= options_.preconditioner_refresh && Amortized())) {
+      // A dense factorisation is kept across steps, solves and sigma
+      // changes until RenewalDue: a preconditioner formed at an earlier
+      // iterate or sigma is still positive definite (projected), only the
+      // CG steps grow (theta2, Sec. 7.10: 2-10% fewer instructions than
+      // Amortized after preconditioner_refresh steps and on a new sigma).
+      // A sparse one (cheap) is formed on every new sigma as before: with
+      // the Amortized rule for all, the IK hand_all_noisy_2 took 1059
+      // instead of 978 TR steps.
+      bool refresh = !prec_valid_;
+      if (prec_valid_ && preconditioner_.dense()) {
+        refresh = RenewalDue();
+      } else if (prec_valid_) {
+        refresh = sigma != prec_sigma_ ||
+                  (prec_age_ >= options_.preconditioner_refresh && Amortized());
+      }
+      if (refresh) {
         prec_age_ = 0;
         prec_sigma_ = sigma;
         ++preconditioner_setups_;
@@ -259,14 +280,19 @@ InnerResult TrustRegionSolver::Minimize(Eigen::VectorXd* x,
         x_prec_size_ = nv;
         work_at_setup_ =
             cg_iterations_ + preconditioner_applies_ + replayed_work_;
+        real_work_at_setup_ = cg_iterations_ + preconditioner_applies_;
+        pcg_runs_ = 0;
         replay_valid_ = false;
       }
     }
-    if (prec_valid_) {
-      eta_norm2 =
-          options_.replay_rejected && replay_valid_ && radius_ < replay_radius_
-              ? ReplayPcg(&eta, &heta)
-              : TruncatedPcg(*x, g, &eta, &heta);
+    if (prec_valid_ && options_.replay_rejected && replay_valid_ &&
+        radius_ < replay_radius_) {
+      eta_norm2 = ReplayPcg(&eta, &heta);
+    } else if (prec_valid_) {
+      const long work_before = cg_iterations_ + preconditioner_applies_;
+      eta_norm2 = TruncatedPcg(*x, g, &eta, &heta);
+      last_pcg_work_ = cg_iterations_ + preconditioner_applies_ - work_before;
+      ++pcg_runs_;
     } else {
       const long cg_before = cg_iterations_;
       TruncatedCg(g, &eta, &heta);

@@ -19,7 +19,8 @@ namespace internal {
 struct TrustRegionOptions {
   // Preconditioned truncated CG (PenaltyPreconditioner) where it applies;
   // its c = preconditioner_curvature * RMS eigenvalue of 2 S_lambda, formed
-  // anew after preconditioner_refresh accepted steps or a new sigma.
+  // anew after preconditioner_refresh accepted steps or a new sigma (a
+  // dense one: RenewalDue).
   bool preconditioner = true;
   double preconditioner_curvature = 0.3;
   int preconditioner_refresh = 3;
@@ -69,6 +70,9 @@ class TrustRegionSolver : public InnerSolver {
            25.0 * static_cast<double>(preconditioner_setups_);
   }
   void ResetRadius() { radius_ = 0.0; }
+  // Preconditioner set-ups so far, and whether the current one is dense.
+  long preconditioner_setups() const { return preconditioner_setups_; }
+  bool preconditioner_dense() const { return preconditioner_.dense(); }
 
  private:
   // Steihaug-Toint CG on Hess eta = -g within the radius (at most
@@ -97,6 +101,16 @@ class TrustRegionSolver : public InnerSolver {
   // dense factorisation of m = 497 costs ~600 (it was 30% of the solve with
   // a set-up every 3 steps and every solve).
   bool Amortized() const;
+  // Flops of one Hessian-vector product (an estimate, Amortized).
+  double ProductFlops() const;
+  // When to re-form a dense factor (Sec. 7.10): kept across steps, solves
+  // and sigma changes until the work of the last preconditioned CG (its
+  // products and applications) is at least the average work per CG since
+  // the set-up, the set-up included (setup_flops in products): the renewal
+  // rule that minimises the average cost per step when the CG steps grow
+  // with the factor's age and sigma. A sparse factor (cheap) keeps the
+  // rules of Minimize.
+  bool RenewalDue() const;
 
   const Model& model_;
   TrustRegionOptions options_;
@@ -114,6 +128,10 @@ class TrustRegionSolver : public InnerSolver {
   // Ranks (num_vars) and work (products + applications) at the last set-up.
   int x_prec_size_ = -1;
   long work_at_setup_ = 0;
+  // For RenewalDue: products + applications at the last set-up, the
+  // preconditioned CG runs since (replays not counted) and the work of the
+  // last one.
+  long real_work_at_setup_ = 0, pcg_runs_ = 0, last_pcg_work_ = 0;
   // The recorded CG steps of the last TruncatedPcg (ReplayPcg): per step
   // its direction, Hess direction, and the scalars of the boundary test.
   struct CgStep {

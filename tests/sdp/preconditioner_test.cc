@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <chrono>
+#include <cmath>
 #include <random>
 #include <string>
 #include <utility>
@@ -23,6 +24,10 @@ namespace {
 // round-off of the O(1) entries.
 constexpr double kDifferenceStep = 1e-4;
 constexpr double kTolerance = 1e-8;
+// A single-precision dense factor (theta2-sized Gram matrices) inverts M to
+// about FLT_EPSILON times the amplification sigma |J J^T| / c of the
+// Woodbury difference: measured 1e-5 relative on K_16 at sigma = 50.
+constexpr double kSingleTolerance = 1e-4;
 
 // The exported IK hand instance: Stiefel groups, an LP block and a free
 // 4 x 4 block; the model at random factors of the automatic ranks.
@@ -111,7 +116,7 @@ TEST(PenaltyPreconditioner, InvertsTheDensePenaltyMatrixOnTheTangentSpace) {
 // uses the unprojected rows of J there (dense J_t on the block otherwise),
 // i.e. M = I + (sigma / c) J^T J, and asks for its result to be projected.
 // The second Setup is dense when the first sparse factor filled
-// (`expect_dense`).
+// (`expect_dense`), and then in single precision at this sigma.
 void CheckTraceSphere(int n, const std::vector<std::pair<int, int>>& edges,
                       bool expect_dense) {
   const Problem p = ThetaProblem(n, edges);
@@ -134,6 +139,7 @@ void CheckTraceSphere(int n, const std::vector<std::pair<int, int>>& edges,
     ASSERT_TRUE(prec.Setup(x, sigma, c));
     EXPECT_TRUE(prec.project_output());
     EXPECT_EQ(prec.dense(), expect_dense && setup == 1);
+    EXPECT_EQ(prec.single_precision(), expect_dense && setup == 1);
     const int nv = model.num_vars();
     const Eigen::MatrixXd M =
         Eigen::MatrixXd::Identity(nv, nv) + (sigma / c) * J.transpose() * J;
@@ -142,7 +148,9 @@ void CheckTraceSphere(int n, const std::vector<std::pair<int, int>>& edges,
       for (int i = 0; i < nv; ++i) v(i) = g(rng);
       Eigen::VectorXd z;
       prec.Apply(M * v, &z);
-      EXPECT_LE((z - v).norm(), kTolerance * (1.0 + sigma) * v.norm());
+      EXPECT_LE((z - v).norm(), prec.single_precision()
+                                    ? kSingleTolerance * v.norm()
+                                    : kTolerance * (1.0 + sigma) * v.norm());
       // P M^{-1} P is positive definite on the tangent space.
       Eigen::VectorXd t = v;
       model.Project(x, &t);
@@ -167,6 +175,91 @@ TEST(PenaltyPreconditioner, FilledFactorGoesDense) {
   for (int i = 0; i < 16; ++i)
     for (int j = i + 1; j < 16; ++j) edges.emplace_back(i, j);
   CheckTraceSphere(16, edges, true);
+}
+
+// A random theta graph on `n` vertices (trace sphere), edge probability
+// `percent`, at rank `rank` from a random point.
+struct ThetaFixture {
+  Problem problem;
+  Model model;
+  Eigen::VectorXd x;
+};
+void MakeThetaFixture(int n, int percent, int rank, ThetaFixture* f) {
+  std::mt19937 rng(5);
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (static_cast<int>(rng() % 100) < percent) edges.emplace_back(i, j);
+  f->problem = ThetaProblem(n, edges);
+  std::string error;
+  ASSERT_TRUE(f->model.Build(f->problem, true, &error)) << error;
+  f->model.set_rank(0, rank);
+  f->model.Layout();
+  std::normal_distribution<double> g(0.0, 1.0);
+  f->x.resize(f->model.num_vars());
+  for (int i = 0; i < f->x.size(); ++i) f->x(i) = g(rng);
+  f->model.Retract(&f->x);
+}
+
+// Single precision only while the regularisation c / sigma dominates its
+// rounding (kSingleMargin): at sigma = 1e9 the dense factor of K_16 is in
+// double and as exact as the sparse one.
+TEST(PenaltyPreconditioner, SinglePrecisionOnlyAboveTheMargin) {
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 16; ++i)
+    for (int j = i + 1; j < 16; ++j) edges.emplace_back(i, j);
+  const Problem p = ThetaProblem(16, edges);
+  Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(p, true, &error)) << error;
+  model.set_rank(0, 3);
+  model.Layout();
+  Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(model.num_vars(), -1, 2);
+  model.Retract(&x);
+  PenaltyPreconditioner prec(model);
+  const double c = 0.3;
+  ASSERT_TRUE(prec.Setup(x, 50.0, c));  // sparse, decides dense
+  ASSERT_TRUE(prec.Setup(x, 50.0, c));
+  EXPECT_TRUE(prec.single_precision());
+  ASSERT_TRUE(prec.Setup(x, 1e9, c));
+  EXPECT_TRUE(prec.dense());
+  EXPECT_FALSE(prec.single_precision());
+}
+
+// A dense single-precision factor kept across solves and sigma changes
+// (TrustRegionSolver::RenewalDue) is still a valid preconditioner: the ALM
+// subproblems of a 50-vertex theta graph (m = 252, dense Gram factor) at
+// sigma = 10, 40, 160, solved one after the other by the same solver, end
+// at the same values of L as without the preconditioner, with fewer set-ups
+// than the Amortized refresh made.
+TEST(PenaltyPreconditioner, KeptDenseFactorGivesTheSameSolutions) {
+  ThetaFixture f;
+  MakeThetaFixture(50, 20, 8, &f);
+  ASSERT_GE(f.model.num_alm(), 100);
+  const Eigen::VectorXd y = Eigen::VectorXd::Zero(f.model.num_alm());
+  std::vector<double> values[2];
+  for (int preconditioned = 0; preconditioned < 2; ++preconditioned) {
+    TrustRegionOptions options;
+    options.preconditioner = preconditioned == 1;
+    TrustRegionSolver solver(f.model, options);
+    Eigen::VectorXd x = f.x;
+    for (double sigma : {10.0, 40.0, 160.0}) {
+      SCOPED_TRACE("sigma " + std::to_string(sigma));
+      const InnerResult res =
+          solver.Minimize(&x, y, sigma, 1e-9, 2000,
+                          Clock::now() + std::chrono::seconds(20), nullptr);
+      EXPECT_LE(res.gradient_norm, 1e-9);
+      values[preconditioned].push_back(res.value);
+    }
+    if (preconditioned == 1) {
+      EXPECT_TRUE(solver.preconditioner_dense());
+      // 5 (the first sparse); 8 when a dense factor was re-formed after
+      // preconditioner_refresh steps and on a new sigma once Amortized.
+      EXPECT_LE(solver.preconditioner_setups(), 6);
+    }
+  }
+  for (size_t s = 0; s < values[0].size(); ++s)
+    EXPECT_NEAR(values[0][s], values[1][s], 1e-7 * std::fabs(values[0][s]));
 }
 
 // TrustRegionOptions::replay_rejected: after a rejected step the
