@@ -115,7 +115,6 @@ bool Relaxation::Build(const Skeleton& skeleton,
   out.length_scale_mm_ = options.length_scale_mm > 0.0
                              ? options.length_scale_mm
                              : std::max(1.0, Reach(skeleton));
-  const double scale = 1.0 / out.length_scale_mm_;
   const int num_frames = skeleton.num_frames();
   const int num_dofs = skeleton.num_dofs();
 
