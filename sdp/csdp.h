@@ -19,8 +19,10 @@ struct CsdpRun {
   double dual_objective = 0.0;
   int exit_code = -1;    // csdp's: 0 solved, 1-2 infeasible, 3+ partial.
   double wall_ms = 0.0;  // Whole process: spawn, read, solve, print.
-  long peak_rss_kb = 0;  // The child's maximum resident set.
-  std::string message;   // Why ok is false.
+  // The child's maximum resident set (wait4). On Linux it includes what the
+  // child inherited at fork, i.e. at least the caller's RSS at the spawn.
+  long peak_rss_kb = 0;
+  std::string message;  // Why ok is false.
 };
 
 // Runs `executable file` (searched in PATH) with its output captured.

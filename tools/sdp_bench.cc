@@ -18,7 +18,9 @@
 // parse, solve, output to /dev/null); "csdp net" subtracts the median wall
 // time of csdp on a trivial 1 x 1 problem, i.e. process start-up. Peak RSS:
 // ours is this process's maximum resident set after the instance, csdp's is
-// the child's (getrusage / wait4).
+// the child's (getrusage / wait4). The child's counts the pages it inherited
+// at fork from this process (Linux), so it is at least this process's RSS at
+// the spawn: an upper bound for csdp, exact only where it exceeds ours.
 #include <dirent.h>
 #include <fcntl.h>
 #include <gflags/gflags.h>
