@@ -14,8 +14,8 @@
 #include "gtest/gtest.h"
 #include "sdp/internal/model.h"
 #include "sdp/problem.h"
-#include "sdp/sdpa_io.h"
 #include "sdp/solver.h"
+#include "tests/sdp/ik_hand_problem.h"
 #include "tests/sdp/theta_problem.h"
 
 namespace ceres_ik {
@@ -171,10 +171,7 @@ TEST(ConstrainedManifold, AutomaticRule) {
 TEST(ConstrainedManifold, StiefelProjectionIsTangentToTheConstraints) {
   Problem problem;
   std::string error;
-  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
-                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
-                       &problem, &error))
-      << error;
+  ASSERT_TRUE(ReadIkHandProblem(&problem));
   internal::Model model;
   ASSERT_TRUE(model.Build(problem, true, &error)) << error;
   ASSERT_TRUE(internal::ConstraintProjector::Applicable(model));
@@ -343,11 +340,7 @@ TEST(ConstrainedManifold, DeterministicForASeed) {
 // run exactly the ALM path; the automatic rule does not choose it.
 TEST(ConstrainedManifold, IkHandOffAtTheFirstPointKeepsTheAlmPath) {
   Problem p;
-  std::string error;
-  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
-                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
-                       &p, &error))
-      << error;
+  ASSERT_TRUE(ReadIkHandProblem(&p));
   Solution sm, sa, sx;
   const Solver::Summary m = Solve(p, ConstraintMethod::kManifold, &sm);
   const Solver::Summary a =

@@ -12,7 +12,7 @@
 #include "sdp/internal/model.h"
 #include "sdp/internal/trust_region.h"
 #include "sdp/problem.h"
-#include "sdp/sdpa_io.h"
+#include "tests/sdp/ik_hand_problem.h"
 #include "tests/sdp/theta_problem.h"
 
 namespace ceres_ik {
@@ -37,11 +37,8 @@ struct Fixture {
   Eigen::VectorXd x;
 };
 void MakeFixture(Fixture* f) {
+  ASSERT_TRUE(ReadIkHandProblem(&f->problem));
   std::string error;
-  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
-                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
-                       &f->problem, &error))
-      << error;
   ASSERT_TRUE(f->model.Build(f->problem, true, &error)) << error;
   for (int k = 0; k < f->model.num_blocks(); ++k) {
     const Block& b = f->model.block(k);

@@ -12,6 +12,7 @@
 
 #include "gtest/gtest.h"
 #include "sdp/sdpa_io.h"
+#include "tests/sdp/ik_hand_problem.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -493,11 +494,7 @@ TEST(Solver, SharedAxisBoundaryConstraintBoundStaysValid) {
 // (S = C >= 0, bound 0).
 TEST(Solver, ExactIkFitCertifiesWithTrivialDual) {
   Problem p;
-  std::string error;
-  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
-                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
-                       &p, &error))
-      << error;
+  ASSERT_TRUE(ReadIkHandProblem(&p));
   // csdp 6.2 on the same file: primal -5.6966579e-11, dual -8.6835920e-10.
   constexpr double kCsdpObjective = -5.6966579e-11;
   Solver::Options options;
@@ -521,11 +518,7 @@ TEST(Solver, ExactIkFitCertifiesWithTrivialDual) {
 // optimum 0 (csdp: -5.7e-11).
 TEST(Solver, PreconditionerOnAndOffReachTheSameCertifiedOptimum) {
   Problem p;
-  std::string error;
-  ASSERT_TRUE(ReadSdpa(std::string(CERES_IK_SOURCE_DIR) +
-                           "/tests/sdp/data/ik_hand_end_n10_1.dat-s",
-                       &p, &error))
-      << error;
+  ASSERT_TRUE(ReadIkHandProblem(&p));
   // Plain CG, preconditioned from the first step, and preconditioned once a
   // plain CG needed 25 iterations (SDP-IK's setting).
   for (int variant : {0, 1, 2}) {
