@@ -116,8 +116,19 @@ bool SdpIkProblem::Options::IsValid(std::string* error) const {
     *error = "max_refinement_iterations must be > 0";
     return false;
   }
-  if (!(gap_tolerance_relative >= 0.0)) {
-    *error = "gap_tolerance_relative must be >= 0";
+  // An infinite tolerance would certify every pose.
+  if (!(gap_tolerance_relative >= 0.0) ||
+      !std::isfinite(gap_tolerance_relative)) {
+    *error = "gap_tolerance_relative must be finite and >= 0";
+    return false;
+  }
+  if (fallback_random_starts < 0) {
+    *error = "fallback_random_starts must be >= 0";
+    return false;
+  }
+  if (!(fallback_perturbation_rad >= 0.0) ||
+      !std::isfinite(fallback_perturbation_rad)) {
+    *error = "fallback_perturbation_rad must be finite and >= 0";
     return false;
   }
   return true;

@@ -14,13 +14,19 @@ bool Solver::Options::IsValid(std::string* error) const {
     *error = "Solver::Options: " + what;
     return false;
   };
-  if (!(feasibility_tolerance > 0.0))
-    return fail("feasibility_tolerance must be > 0");
-  if (!(gap_tolerance > 0.0)) return fail("gap_tolerance must be > 0");
-  if (!(certificate_tolerance > 0.0))
-    return fail("certificate_tolerance must be > 0");
-  if (!(gradient_tolerance > 0.0))
-    return fail("gradient_tolerance must be > 0");
+  // Tolerances must be finite: an infinite one would report any point as
+  // converged (and its bound as certified).
+  const struct {
+    const char* name;
+    double value;
+  } tolerances[] = {{"feasibility_tolerance", feasibility_tolerance},
+                    {"gap_tolerance", gap_tolerance},
+                    {"certificate_tolerance", certificate_tolerance},
+                    {"gradient_tolerance", gradient_tolerance}};
+  for (const auto& t : tolerances) {
+    if (!(t.value > 0.0) || !std::isfinite(t.value))
+      return fail(std::string(t.name) + " must be finite and > 0");
+  }
   if (max_inner_iterations < 1)
     return fail("max_inner_iterations must be >= 1");
   if (lbfgs_memory < 1 || lbfgs_memory > 100)
@@ -41,10 +47,11 @@ bool Solver::Options::IsValid(std::string* error) const {
   if (max_rank < 0) return fail("max_rank must be >= 0 (0 = block size)");
   if (max_rank > 0 && initial_rank > max_rank)
     return fail("initial_rank must be <= max_rank");
-  if (initial_penalty < 0.0)
-    return fail("initial_penalty must be >= 0 (0 = automatic)");
+  if (!(initial_penalty >= 0.0) || !std::isfinite(initial_penalty))
+    return fail("initial_penalty must be finite and >= 0 (0 = automatic)");
   if (!(penalty_growth > 1.0)) return fail("penalty_growth must be > 1");
-  if (!(max_penalty > 0.0)) return fail("max_penalty must be > 0");
+  if (!(max_penalty > 0.0) || !std::isfinite(max_penalty))
+    return fail("max_penalty must be finite and > 0");
   if (!(boundary_multiplier >= 0.0) || !std::isfinite(boundary_multiplier))
     return fail("boundary_multiplier must be finite and >= 0");
   if (!(kkt_newton_infeasibility >= 0.0))

@@ -145,6 +145,23 @@ ceres_ik_cli_test(UnknownObservedJoint EXPECT fail
 ceres_ik_cli_test(UnexpectedArgument EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|stray"
   STDERR_REGEX "unexpected argument 'stray'")
+# A NaN or out-of-range number is an error, never a silent default (the
+# -1 of the sdp_ik flags is the only "default" value).
+ceres_ik_cli_test(NanSdpTimeLimit EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--sdp_max_time_s=nan"
+  STDERR_REGEX "--sdp_max_time_s must be > 0")
+ceres_ik_cli_test(NegativeFallbackStarts EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--fallback_starts=-4"
+  STDERR_REGEX "--fallback_starts must be >= 0, or -1 for the default .got -4.")
+ceres_ik_cli_test(ZeroSdpIterations EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--sdp_max_iterations=0"
+  STDERR_REGEX "--sdp_max_iterations must be >= 1")
+ceres_ik_cli_test(NanBvhUnit EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--bvh_mm_per_unit=nan"
+  STDERR_REGEX "--bvh_mm_per_unit must be finite and > 0")
+ceres_ik_cli_test(NanCalibrationPrior EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--calibration_prior=nan"
+  STDERR_REGEX "--calibration_prior must be finite and >= 0")
 ceres_ik_cli_test(UnwritableOutput EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=1|--output=${_cli_dir}/no_such_dir/out.json"
   STDERR_REGEX "out.json: cannot write")

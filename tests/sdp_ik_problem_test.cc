@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -363,6 +364,18 @@ TEST(SdpIkProblem, InvalidInputFailsWithAReason) {
           {"early_stop_iterations",
            [](SdpIkProblem::Options* o) {
              o->early_stop_iterations = {16, 4};
+           }},
+          // An infinite tolerance would certify every pose.
+          {"gap_tolerance_relative",
+           [](SdpIkProblem::Options* o) {
+             o->gap_tolerance_relative =
+                 std::numeric_limits<double>::infinity();
+           }},
+          {"fallback_random_starts",
+           [](SdpIkProblem::Options* o) { o->fallback_random_starts = -1; }},
+          {"fallback_perturbation_rad",
+           [](SdpIkProblem::Options* o) {
+             o->fallback_perturbation_rad = std::nan("");
            }},
       };
   for (const auto& [name, make_invalid] : invalid) {

@@ -19,6 +19,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ceres_ik/internal/stopwatch.h"
@@ -169,7 +170,7 @@ void RunTracking(const Setting& setting) {
   options.reseed_absolute_mm = setting.exact_mm;
   std::vector<double> rates;
   SequenceSolver::Summary summary;
-  for (int run = 0; run < std::max(1, FLAGS_tracking_runs); ++run) {
+  for (int run = 0; run < FLAGS_tracking_runs; ++run) {
     std::vector<SequenceSolver::FrameReport> frames;
     SequenceSolver::Solve(options, skeleton, observations, &frames, &summary);
     rates.push_back(summary.tracking_frames_per_second);
@@ -250,6 +251,24 @@ int Run() {
   }
   if (FLAGS_poses < 1 || FLAGS_starts < 1) {
     std::fprintf(stderr, "ik_bench: --poses and --starts must be >= 1\n");
+    return 1;
+  }
+  // A NaN threshold would count no fit as exact (every comparison fails)
+  // and a negative count would silently skip a measurement.
+  for (const auto& [name, value] :
+       {std::pair<const char*, double>{"exact_hand_mm", FLAGS_exact_hand_mm},
+        {"exact_body_mm", FLAGS_exact_body_mm}}) {
+    if (!(value > 0.0) || !std::isfinite(value)) {
+      std::fprintf(stderr, "ik_bench: --%s must be finite and > 0 (got %g)\n",
+                   name, value);
+      return 1;
+    }
+  }
+  if (FLAGS_csdp_poses < 0 || FLAGS_tracking_frames < 0 ||
+      FLAGS_tracking_runs < 1 || FLAGS_report_pose < -1) {
+    std::fprintf(stderr,
+                 "ik_bench: --csdp_poses and --tracking_frames must be >= 0, "
+                 "--tracking_runs >= 1, --report_pose >= -1\n");
     return 1;
   }
   SdpIkProblem::Options flag_options;

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,37 @@ DEFINE_double(calibration_prior, 1.0,
 DEFINE_bool(progress, true, "Sequence: progress bar on stderr.");
 
 namespace ceres_ik {
+
+bool ValidateSequenceFlags(std::string* error) {
+  // Checked whether or not the input uses them: a NaN given on the command
+  // line is a mistake even where the flag would not be read.
+  const struct {
+    const char* name;
+    double value;
+    double min;
+    bool strict;
+  } flags[] = {
+      {"bvh_mm_per_unit", FLAGS_bvh_mm_per_unit, 0.0, true},
+      {"frame_time", FLAGS_frame_time, 0.0, false},
+      {"calibration_prior", FLAGS_calibration_prior, 0.0, false},
+      {"reseed_mm", FLAGS_reseed_mm, 0.0, false},
+      {"reseed_factor", FLAGS_reseed_factor, 1.0, false},
+  };
+  for (const auto& f : flags) {
+    const bool ok = std::isfinite(f.value) &&
+                    (f.strict ? f.value > f.min : f.value >= f.min);
+    if (!ok) {
+      std::ostringstream message;
+      message << "--" << f.name << " must be finite and "
+              << (f.strict ? "> " : ">= ") << f.min << " (got " << f.value
+              << ")";
+      *error = message.str();
+      return false;
+    }
+  }
+  return true;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;

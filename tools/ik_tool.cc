@@ -103,6 +103,10 @@ const char* LocalStatus(const LocalIkSolver::Summary& summary) {
 
 int Run() {
   const auto start = std::chrono::steady_clock::now();
+  {
+    std::string flag_error;
+    if (!ValidateSequenceFlags(&flag_error)) return Fail(flag_error);
+  }
   // --motion, --sequence, --calibrate_bones: tools/ik_sequence.cc.
   if (SequenceModeRequested()) return RunSequenceMode();
   if (FLAGS_skeleton.empty()) return Fail("--skeleton is required");

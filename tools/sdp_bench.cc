@@ -120,7 +120,8 @@ sdp::Solver::Options BenchOptions() {
   options.initial_penalty = FLAGS_initial_penalty;
   options.penalty_growth = FLAGS_penalty_growth;
   options.gap_tolerance = FLAGS_gap_tolerance;
-  if (FLAGS_boundary_multiplier >= 0.0)
+  // -1 (any value < 0) keeps the solver's default; NaN is not a choice.
+  if (!(FLAGS_boundary_multiplier < 0.0))
     options.boundary_multiplier = FLAGS_boundary_multiplier;
   if (FLAGS_inner_solver == "trust_region") {
     options.inner_solver = sdp::InnerSolverType::kTrustRegion;

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <sstream>
+#include <string>
 #include <vector>
 
 #include "gflags/gflags.h"
@@ -10,10 +11,10 @@
 DEFINE_string(rotation_cuts, "root",
               "sdp_ik: conv(SO(3)) cuts on none, the root or all frames.");
 DEFINE_double(sdp_max_time_s, -1.0,
-              "sdp_ik: time limit of the SDP stage in seconds (default: "
+              "sdp_ik: time limit of the SDP stage in seconds (> 0; -1: "
               "SdpIkProblem's).");
 DEFINE_int32(sdp_max_iterations, -1,
-             "sdp_ik: limit of the SDP stage on inner iterations (default: "
+             "sdp_ik: limit of the SDP stage on inner iterations (>= 1; -1: "
              "the solver's); unlike the time limit, the result then does not "
              "depend on the machine's load.");
 DEFINE_string(sdp_early_stop, "",
@@ -23,15 +24,15 @@ DEFINE_string(sdp_early_stop, "",
               "SdpIkProblem's, 4,8,16,32,64,128,256).");
 DEFINE_int32(sdp_early_stop_candidates, -1,
              "sdp_ik: rounding candidates refined at each early stop "
-             "(default: SdpIkProblem's).");
+             "(>= 1; -1: SdpIkProblem's).");
 DEFINE_int32(fallback_starts, -1,
              "sdp_ik: seeded starts refined when the certificate fails "
-             "(default: SdpIkProblem's).");
+             "(>= 0; -1: SdpIkProblem's).");
 
 DEFINE_int32(fallback_patience, -1,
              "sdp_ik: stop the fallback after this many starts in a row "
              "without a lower f, where the bound explains most of f "
-             "(default: SdpIkProblem's).");
+             "(>= 1; -1: SdpIkProblem's).");
 
 namespace ceres_ik {
 
@@ -42,20 +43,40 @@ bool ApplySdpIkFlags(SdpIkProblem::Options* options, std::string* error) {
              FLAGS_rotation_cuts + "')";
     return false;
   }
-  if (FLAGS_sdp_max_time_s > 0.0) {
+  // -1 (the flags' default) keeps SdpIkProblem's value; anything else must
+  // be a valid value, so that a NaN or a negative number is an error
+  // instead of silently meaning "the default".
+  if (FLAGS_sdp_max_time_s != -1.0) {
+    if (!(FLAGS_sdp_max_time_s > 0.0)) {
+      *error = "--sdp_max_time_s must be > 0 seconds, or -1 for the default";
+      return false;
+    }
     options->sdp.max_time_seconds = FLAGS_sdp_max_time_s;
   }
-  if (FLAGS_sdp_max_iterations > 0) {
-    options->sdp.max_iterations = FLAGS_sdp_max_iterations;
-  }
-  if (FLAGS_sdp_early_stop_candidates >= 0) {
-    options->early_stop_candidates = FLAGS_sdp_early_stop_candidates;
-  }
-  if (FLAGS_fallback_patience >= 0) {
-    options->fallback_patience = FLAGS_fallback_patience;
-  }
-  if (FLAGS_fallback_starts >= 0) {
-    options->fallback_random_starts = FLAGS_fallback_starts;
+  const struct {
+    const char* name;
+    int value;
+    int min;
+    int* target;
+  } counts[] = {
+      {"sdp_max_iterations", FLAGS_sdp_max_iterations, 1,
+       &options->sdp.max_iterations},
+      {"sdp_early_stop_candidates", FLAGS_sdp_early_stop_candidates, 1,
+       &options->early_stop_candidates},
+      {"fallback_patience", FLAGS_fallback_patience, 1,
+       &options->fallback_patience},
+      {"fallback_starts", FLAGS_fallback_starts, 0,
+       &options->fallback_random_starts},
+  };
+  for (const auto& c : counts) {
+    if (c.value == -1) continue;
+    if (c.value < c.min) {
+      *error = std::string("--") + c.name +
+               " must be >= " + std::to_string(c.min) +
+               ", or -1 for the default (got " + std::to_string(c.value) + ")";
+      return false;
+    }
+    *c.target = c.value;
   }
   if (FLAGS_sdp_early_stop == "none") {
     options->early_stop_iterations.clear();

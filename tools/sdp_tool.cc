@@ -82,7 +82,8 @@ int main(int argc, char** argv) {
   options.max_time_seconds = FLAGS_max_time_seconds;
   options.initial_rank = FLAGS_initial_rank;
   options.max_rank = FLAGS_max_rank;
-  if (FLAGS_boundary_multiplier >= 0.0)
+  // -1 (any value < 0) keeps the solver's default; NaN is not a choice.
+  if (!(FLAGS_boundary_multiplier < 0.0))
     options.boundary_multiplier = FLAGS_boundary_multiplier;
   options.seed = static_cast<unsigned int>(FLAGS_seed);
   options.verbosity = FLAGS_verbosity;

@@ -782,6 +782,37 @@ TEST(Solver, InvalidTrustRegionOptions) {
   EXPECT_TRUE(Solver::Options().IsValid(&error));
 }
 
+TEST(Solver, NonFiniteOptionsAreInvalid) {
+  // NaN passes a plain `x < 0` check, and an infinite tolerance would report
+  // any point as converged: each is rejected, naming the option.
+  const double nan = std::nan("");
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<
+      std::pair<std::string, std::function<void(Solver::Options*)>>>
+      invalid = {
+          {"feasibility_tolerance",
+           [=](Solver::Options* o) { o->feasibility_tolerance = inf; }},
+          {"gap_tolerance",
+           [=](Solver::Options* o) { o->gap_tolerance = nan; }},
+          {"certificate_tolerance",
+           [=](Solver::Options* o) { o->certificate_tolerance = inf; }},
+          {"gradient_tolerance",
+           [=](Solver::Options* o) { o->gradient_tolerance = nan; }},
+          {"initial_penalty",
+           [=](Solver::Options* o) { o->initial_penalty = nan; }},
+          {"initial_penalty",
+           [=](Solver::Options* o) { o->initial_penalty = inf; }},
+          {"max_penalty", [=](Solver::Options* o) { o->max_penalty = inf; }},
+      };
+  std::string error;
+  for (const auto& [name, make_invalid] : invalid) {
+    Solver::Options options;
+    make_invalid(&options);
+    EXPECT_FALSE(options.IsValid(&error)) << name;
+    EXPECT_NE(error.find(name), std::string::npos) << error;
+  }
+}
+
 TEST(Solver, InvalidCallbackOptions) {
   Solver::Options options;
   std::string error;
