@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include "sdp/internal/sparse_solve.h"
+
 namespace ceres_ik {
 namespace sdp {
 namespace internal {
@@ -319,7 +321,7 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
     if (has_q_) {
       // G = K - q q^T is positive definite iff 1 - q^T K^{-1} q > 0; that
       // fraction also bounds how much of K's curvature G keeps along q.
-      kq_ = ldlt_.solve(q_);
+      SolveK(q_, &kq_);
       smw_ = 1.0 - q_.dot(kq_);
       pivot_ratio_ = std::min(pivot_ratio_, smw_);
     }
@@ -338,8 +340,24 @@ void ConstraintProjector::Solve(const Eigen::VectorXd& rhs,
     *z = llt_.solve(rhs);
     return;
   }
-  *z = ldlt_.solve(rhs);
+  SolveK(rhs, z);
   if (has_q_) *z += kq_ * (q_.dot(*z) / smw_);
+}
+
+void ConstraintProjector::SolveK(const Eigen::VectorXd& rhs,
+                                 Eigen::VectorXd* z) const {
+  // ldlt_.solve(rhs) with the transposed solve of sparse_solve.h.
+  const int m = static_cast<int>(rhs.size());
+  const auto& perm = ldlt_.permutationP().indices();
+  Eigen::VectorXd& u = solve_scratch_;
+  u.resize(m);
+  for (int a = 0; a < m; ++a) u(perm(a)) = rhs(a);
+  const auto& L = ldlt_.matrixL().nestedExpression();
+  FactorLowerSolve(L, true, u.data());
+  u = ldlt_.vectorD().asDiagonal().inverse() * u;
+  FactorLowerTransposeSolve(L, true, u.data());
+  z->resize(m);
+  for (int a = 0; a < m; ++a) (*z)(a) = u(perm(a));
 }
 
 void ConstraintProjector::Project(const Eigen::VectorXd& x,

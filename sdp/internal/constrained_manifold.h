@@ -106,6 +106,8 @@ class ConstraintProjector {
   void BuildSparsePattern();
   // z = G^{-1} rhs with the current factor.
   void Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* z) const;
+  // z = K^{-1} rhs with the sparse LDL^T factor of K.
+  void SolveK(const Eigen::VectorXd& rhs, Eigen::VectorXd* z) const;
 
   const Model& model_;
   std::vector<BlockStructure> structure_;
@@ -123,6 +125,7 @@ class ConstraintProjector {
   double smw_ = 1.0;
   Eigen::MatrixXd g_;
   Eigen::VectorXd z_, w_, t_, x_try_;
+  mutable Eigen::VectorXd solve_scratch_;  // Solve's permuted right side
   double pivot_ratio_ = 0.0;
 };
 

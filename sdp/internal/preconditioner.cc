@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "sdp/internal/manifold.h"
+#include "sdp/internal/sparse_solve.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -247,8 +248,9 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
   } else {
     const auto& perm = llt_.permutationP().indices();
     for (int a = 0; a < m; ++a) u_(perm(a)) = w_(a);
-    llt_.matrixL().solveInPlace(u_);
-    llt_.matrixU().solveInPlace(u_);
+    const auto& L = llt_.matrixL().nestedExpression();
+    FactorLowerSolve(L, false, u_.data());
+    FactorLowerTransposeSolve(L, false, u_.data());
     for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
   }
   *z = r;
