@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cfloat>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "sdp/internal/manifold.h"
@@ -128,11 +129,63 @@ void PenaltyPreconditioner::BuildStructure() {
   }
   jt_.resize(m, model_.num_vars());
   jt_.setFromTriplets(trip.begin(), trip.end());
+  BuildGramPattern();
   scratch_.resize(K);
   for (int k = 0; k < K; ++k)
     scratch_[k].setZero(model_.block(k).n, model_.block(k).rank);
   analyzed_nonzeros_ = -1;
   dense_ = false;
+}
+
+void PenaltyPreconditioner::BuildGramPattern() {
+  // Units of different constraints either cover the same variables or none
+  // (a unit is a whole block, a group or a row, fixed per block and row), so
+  // (J_t J_t^T)_ab is the sum, over the units a and b share, of the dot
+  // products of their values.
+  const int m = model_.num_alm();
+  std::vector<std::tuple<int, int, int, int>> uses;  // var_begin, a, ...
+  for (int a = 0; a < m; ++a) {
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u)
+      uses.emplace_back(units_[u].var_begin, a, units_[u].value_begin,
+                        units_[u].length);
+  }
+  std::sort(uses.begin(), uses.end());
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int a = 0; a < m; ++a) trip.emplace_back(a, a, 0.0);
+  std::vector<std::pair<int, int>> pairs;  // indices into uses
+  for (size_t s = 0; s < uses.size();) {
+    size_t e = s;
+    while (e < uses.size() && std::get<0>(uses[e]) == std::get<0>(uses[s])) ++e;
+    for (size_t i = s; i < e; ++i) {
+      for (size_t j = i; j < e; ++j) {
+        const int a = std::get<1>(uses[i]), b = std::get<1>(uses[j]);
+        trip.emplace_back(std::max(a, b), std::min(a, b), 0.0);
+        pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      }
+    }
+    s = e;
+  }
+  gram_.resize(m, m);
+  gram_.setFromTriplets(trip.begin(), trip.end());
+  gram_.makeCompressed();
+  const auto index = [&](int r, int c) {
+    const int* begin = gram_.innerIndexPtr() + gram_.outerIndexPtr()[c];
+    const int* end = gram_.innerIndexPtr() + gram_.outerIndexPtr()[c + 1];
+    return static_cast<int>(std::lower_bound(begin, end, r) -
+                            gram_.innerIndexPtr());
+  };
+  gram_terms_.clear();
+  for (const auto& [i, j] : pairs) {
+    const int a = std::get<1>(uses[i]), b = std::get<1>(uses[j]);
+    GramTerm t;
+    t.value = index(std::max(a, b), std::min(a, b));
+    t.first = std::get<2>(uses[i]);
+    t.second = std::get<2>(uses[j]);
+    t.length = std::get<3>(uses[i]);
+    gram_terms_.push_back(t);
+  }
+  gram_diagonal_.resize(m);
+  for (int a = 0; a < m; ++a) gram_diagonal_[a] = index(a, a);
 }
 
 bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
@@ -175,8 +228,19 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
       scratch_[unit.block].middleRows(unit.start, unit.size).setZero();
     }
   }
-  gram_ = jt_ * jt_.transpose();
-  for (int a = 0; a < m; ++a) gram_.coeffRef(a, a) += c / sigma;
+  // The lower triangle of c / sigma I + J_t J_t^T on its fixed pattern
+  // (BuildGramPattern; the sparse product jt_ * jt_^T was ~4% of theta1).
+  {
+    double* g = gram_.valuePtr();
+    std::fill(g, g + gram_.nonZeros(), 0.0);
+    const double* v = jt_.valuePtr();
+    for (const GramTerm& t : gram_terms_) {
+      g[t.value] +=
+          Eigen::Map<const Eigen::VectorXd>(v + t.first, t.length)
+              .dot(Eigen::Map<const Eigen::VectorXd>(v + t.second, t.length));
+    }
+    for (int a = 0; a < m; ++a) g[gram_diagonal_[a]] += c / sigma;
+  }
   w_.resize(m);
   u_.resize(m);
   dense_active_ = dense_;

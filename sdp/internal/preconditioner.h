@@ -53,6 +53,8 @@ class PenaltyPreconditioner {
  private:
   // The sparsity pattern of J_t for the current ranks.
   void BuildStructure();
+  // The pattern of gram_'s lower triangle and the dot products that form it.
+  void BuildGramPattern();
   // Dense Cholesky of gram_ = c / sigma I + J_t J_t^T (regularization =
   // c / sigma), in single precision where kSingleMargin allows.
   bool FactorizeDense(double regularization);
@@ -80,7 +82,14 @@ class PenaltyPreconditioner {
   std::vector<Term> terms_;
   std::vector<Unit> units_;
   Eigen::SparseMatrix<double, Eigen::RowMajor> jt_;
+  // Lower triangle (with the diagonal) of c / sigma I + J_t J_t^T.
   Eigen::SparseMatrix<double> gram_;
+  // gram_ value += <values [first, first + length), [second, ...)> of jt_.
+  struct GramTerm {
+    int value = 0, first = 0, second = 0, length = 0;
+  };
+  std::vector<GramTerm> gram_terms_;
+  std::vector<int> gram_diagonal_;  // value index of each diagonal entry
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
   Eigen::Index analyzed_nonzeros_ = -1;
   // Dense factorisation instead of llt_ (decided after the first sparse
