@@ -10,11 +10,24 @@ namespace internal {
 
 namespace {
 
+// The q x r product cu^T Y of a low-rank objective. Forward and
+// AddLowRankObjective run in every Hessian-vector product, chord step and
+// evaluation; a heap temporary each time (two in AddLowRankObjective) was
+// most of theta1's ~2000 allocations per solve and ~4% of its wall time in
+// malloc / free (perf; docs/sdp_solver.md Sec. 7.11). Per thread, reused.
+Eigen::MatrixXd& LowRankScratch() {
+  thread_local Eigen::MatrixXd w;
+  return w;
+}
+
 // out += 2 cu diag(cs) cu^T Z (the low-rank objective of a block).
 void AddLowRankObjective(const Block& b, const Eigen::Map<const RowMatrix>& Z,
                          Eigen::Map<RowMatrix>* out) {
-  const Eigen::MatrixXd w = b.cu.transpose() * Z;
-  out->noalias() += b.cu * ((2.0 * b.cs).asDiagonal() * w);
+  Eigen::MatrixXd& w = LowRankScratch();
+  w.resize(b.cu.cols(), Z.cols());
+  w.noalias() = b.cu.transpose() * Z;
+  for (int l = 0; l < w.rows(); ++l) w.row(l) *= 2.0 * b.cs(l);
+  out->noalias() += b.cu * w;
 }
 
 }  // namespace
@@ -27,7 +40,9 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
     const Block& b = blocks_[k];
     const auto Yk = Y(x, static_cast<int>(k));
     if (b.low_rank_c()) {
-      const Eigen::MatrixXd w = b.cu.transpose() * Yk;
+      Eigen::MatrixXd& w = LowRankScratch();
+      w.resize(b.cu.cols(), Yk.cols());
+      w.noalias() = b.cu.transpose() * Yk;
       *obj += w.rowwise().squaredNorm().dot(b.cs);
       for (int p : b.alm_pos) {
         const int r = b.prow[p], c = b.pcol[p];

@@ -315,8 +315,10 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
   if (sparse_) {
     ldlt_.factorize(k_);
     if (ldlt_.info() != Eigen::Success) return false;
-    const Eigen::VectorXd& d = ldlt_.vectorD();
+    // vectorD() returns a copy: once per factorisation, for SolveK.
+    const Eigen::VectorXd d = ldlt_.vectorD();
     if (!(d.minCoeff() > 0.0)) return false;
+    inv_d_ = d.cwiseInverse();
     pivot_ratio_ = d.minCoeff() / d.maxCoeff();
     if (has_q_) {
       // G = K - q q^T is positive definite iff 1 - q^T K^{-1} q > 0; that
@@ -354,7 +356,7 @@ void ConstraintProjector::SolveK(const Eigen::VectorXd& rhs,
   for (int a = 0; a < m; ++a) u(perm(a)) = rhs(a);
   const auto& L = ldlt_.matrixL().nestedExpression();
   FactorLowerSolve(L, true, u.data());
-  u = ldlt_.vectorD().asDiagonal().inverse() * u;
+  for (int a = 0; a < m; ++a) u(a) = inv_d_(a) * u(a);
   FactorLowerTransposeSolve(L, true, u.data());
   z->resize(m);
   for (int a = 0; a < m; ++a) (*z)(a) = u(perm(a));
@@ -380,7 +382,8 @@ void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
 
 double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol, int steps,
                                     double stall_above) {
-  Eigen::VectorXd h;
+  // Member vectors: this runs ~8 chord steps per trial point.
+  Eigen::VectorXd& h = h_;
   double res = Residual(*xt, &h);
   for (int s = 0; s < steps && res > tol; ++s) {
     Solve(h, &w_);
@@ -389,7 +392,7 @@ double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol, int steps,
     model_.Project(*xt, &t_);
     x_try_ = *xt - t_;
     model_.Retract(&x_try_);
-    Eigen::VectorXd h_try;
+    Eigen::VectorXd& h_try = h_try_;
     const double r = Residual(x_try_, &h_try);
     if (!(r < res)) break;  // round-off floor or divergence: keep the best
     const bool stalled = r > stall_above && r > kChordStall * res;

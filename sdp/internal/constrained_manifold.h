@@ -126,6 +126,8 @@ class ConstraintProjector {
   Eigen::MatrixXd g_;
   Eigen::VectorXd z_, w_, t_, x_try_;
   mutable Eigen::VectorXd solve_scratch_;  // Solve's permuted right side
+  Eigen::VectorXd inv_d_;                  // 1 / D of ldlt_
+  Eigen::VectorXd h_, h_try_;              // Restore's residuals
   double pivot_ratio_ = 0.0;
 };
 
