@@ -423,9 +423,12 @@ double ConstraintProjector::DampedRestore(Eigen::VectorXd* xt, double res) {
   return res;
 }
 
-bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x) {
-  ++factorizations_;
-  if (!projector_.Factorize(x, kLicqRatio)) return false;
+bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x,
+                                          bool factorize) {
+  if (factorize) {
+    ++factorizations_;
+    if (!base().Factorize(x, kLicqRatio)) return false;
+  }
   Eigen::VectorXd h;
   double obj;
   model_.Forward(x, &obj, &h);
@@ -434,12 +437,12 @@ bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x) {
   egrad_.setZero(model_.num_vars());
   model_.Backward(x, Eigen::VectorXd::Zero(m), &egrad_);  // 2 C Y
   model_.Project(x, &egrad_);
-  projector_.Multipliers(x, egrad_, &y_);
+  base().Multipliers(x, egrad_, &y_);
   egrad_.setZero(model_.num_vars());
   model_.Backward(x, y_, &egrad_);  // 2 (C - sum y_i A_i) Y
   grad_ = egrad_;
   model_.Project(x, &grad_);
-  projector_.Project(x, &grad_);
+  base().Project(x, &grad_);
   zero_res_.setZero(m);
   hessian_.Linearize(x, y_, 0.0, zero_res_, egrad_);
   return grad_.allFinite() && std::isfinite(f_);
@@ -449,7 +452,7 @@ void ConstrainedManifoldSolver::ApplyHessian(const Eigen::VectorXd& x,
                                              const Eigen::VectorXd& u,
                                              Eigen::VectorXd* out) {
   hessian_.Apply(u, out);
-  projector_.Project(x, out);
+  base().Project(x, out);
   ++cg_iterations_;
 }
 
@@ -552,18 +555,18 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
   {
     Eigen::VectorXd xt = *x, h;
-    double r = projector_.Residual(xt, &h);
+    double r = base().Residual(xt, &h);
     for (int s = 0; s < kRestorationSteps && r > feas; ++s) {
       ++factorizations_;
-      if (!projector_.Factorize(xt, kLicqRatio)) {
+      if (!base().Factorize(xt, kLicqRatio)) {
         res.licq_failed = true;
         return res;
       }
       const double prev = r;
-      r = projector_.Restore(&xt, feas, 1);
+      r = base().Restore(&xt, feas, 1);
       // Far from M (IK relaxations from a random start: ||h|| ~ 1) the full
       // step can overshoot; shorter ones before giving up.
-      if (!(r < prev) && r > 1e3 * feas) r = projector_.DampedRestore(&xt, r);
+      if (!(r < prev) && r > 1e3 * feas) r = base().DampedRestore(&xt, r);
       if (!(r < prev) && r > 1e3 * feas) {
         res.licq_failed = true;
         return res;
@@ -604,12 +607,14 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
     xt = *x + eta;
     model_.Retract(&xt);
-    double r = projector_.Restore(&xt, feas, kRetractionSteps, newton_reach);
+    double r = base().Restore(&xt, feas, kRetractionSteps, newton_reach);
+    bool trial_factored = false;
     for (int s = 0;
          s < kRetractionNewton && r > accept_feas && r <= newton_reach; ++s) {
       ++factorizations_;
-      if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
-      r = trial_projector_.Restore(&xt, feas, 2);
+      trial_factored = trial().Factorize(xt, kLicqRatio);
+      if (!trial_factored) break;
+      r = trial().Restore(&xt, feas, 2);
     }
     double rho = -std::numeric_limits<double>::infinity();
     double ft = 0.0;
@@ -638,7 +643,14 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     // projection in every Hessian-vector product was that of the previous
     // iterate or of a rejected trial point).
     x->swap(xt);
-    if (!Linearize(*x)) {
+    // With a Newton refactorisation at the trial point, that factor serves
+    // the new iterate: G there and at x differ by the 2 Newton steps
+    // (|h| <= kNewtonReach before them), i.e. in the order of the residual,
+    // and the trust region only needs x on M and the multipliers to about
+    // the hand-off gradient (theta1: 16 of 40 factorisations saved,
+    // docs/sdp_solver.md Sec. 7.11).
+    if (trial_factored) base_ = 1 - base_;
+    if (!Linearize(*x, !trial_factored)) {
       // LICQ fails at the new point: stop at the last good one.
       x->swap(xt);
       res.licq_failed = true;

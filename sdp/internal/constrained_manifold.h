@@ -145,8 +145,7 @@ class ConstrainedManifoldSolver {
  public:
   explicit ConstrainedManifoldSolver(const Model& model)
       : model_(model),
-        projector_(model),
-        trial_projector_(model),
+        projectors_{ConstraintProjector(model), ConstraintProjector(model)},
         hessian_(model) {}
 
   // Minimises f from *x until |grad| <= tolerance, max_iterations steps,
@@ -167,8 +166,10 @@ class ConstrainedManifoldSolver {
   }
 
  private:
-  // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x_.
-  bool Linearize(const Eigen::VectorXd& x);
+  // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x.
+  // factorize = false: G's factor is that of the trial point's Newton
+  // refactorisation (see Minimize), already at x up to its Newton steps.
+  bool Linearize(const Eigen::VectorXd& x, bool factorize = true);
   void ApplyHessian(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                     Eigen::VectorXd* out);
   // Steihaug-Toint CG on Hess eta = -grad within radius_.
@@ -181,9 +182,13 @@ class ConstrainedManifoldSolver {
   void ReplayCg(Eigen::VectorXd* eta, Eigen::VectorXd* heta) const;
 
   const Model& model_;
-  ConstraintProjector projector_;
-  // Refactorised at a trial point whose chord retraction stalls.
-  ConstraintProjector trial_projector_;
+  // The base point's G (base()) and the one refactorised at a trial point
+  // whose chord retraction stalls (trial()); an accepted trial point with a
+  // refactorisation swaps the two (Minimize).
+  ConstraintProjector projectors_[2];
+  int base_ = 0;
+  ConstraintProjector& base() { return projectors_[base_]; }
+  ConstraintProjector& trial() { return projectors_[1 - base_]; }
   AugmentedLagrangianHessian hessian_;
   Eigen::VectorXd y_, grad_, egrad_, zero_res_;
   double f_ = 0.0;

@@ -322,6 +322,48 @@ TEST(ConstrainedManifold, ReplayAfterRejectionTakesTheSameSteps) {
   EXPECT_LT(products[1], products[0]);
 }
 
+// An accepted trial point that was refactorised for its Newton steps keeps
+// that factor (Minimize): G of the point before those steps. The multipliers
+// it gives at the iterate agree with a fresh factorisation there to the
+// order of the Newton correction, and the iterate is on M.
+TEST(ConstrainedManifold, ReusedTrialFactorGivesTheIterateMultipliers) {
+  std::mt19937 rng(1);
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 30; ++i)
+    for (int j = i + 1; j < 30; ++j)
+      if (rng() % 100 < 20) edges.emplace_back(i, j);
+  const Problem problem = ThetaProblem(30, edges);
+  internal::Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  model.set_rank(0, 8);
+  model.Layout();
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x(model.num_vars()), y;
+  for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
+  model.Retract(&x);
+  internal::ConstrainedManifoldSolver solver(model);
+  // A loose tolerance: the trust region stops at a point reached by a
+  // refactorised trial (most steps here).
+  const internal::ConstrainedResult res = solver.Minimize(
+      &x, &y, 1e-3, 200, internal::Clock::now() + std::chrono::seconds(10));
+  ASSERT_GT(res.iterations, 5);
+  // (LICQ fails late on this graph: x and y are then the last good iterate.)
+  // Fewer factorisations than accepted steps plus trial refactorisations:
+  // at most one per step after the restoration (it takes <= 6 here).
+  EXPECT_LE(solver.factorizations(), res.iterations + 6);
+  internal::ConstraintProjector fresh(model);
+  Eigen::VectorXd h;
+  EXPECT_LE(fresh.Residual(x, &h), 1e-10);
+  ASSERT_TRUE(fresh.Factorize(x, 0.0));
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.num_vars());
+  model.Backward(x, Eigen::VectorXd::Zero(model.num_alm()), &g);
+  model.Project(x, &g);
+  Eigen::VectorXd y_fresh;
+  fresh.Multipliers(x, g, &y_fresh);
+  EXPECT_LE((y - y_fresh).norm(), 1e-6 * (1.0 + y_fresh.norm()));
+}
+
 TEST(ConstrainedManifold, DeterministicForASeed) {
   const Problem p = ThetaProblem(9, Cycle(9));
   Solution a, b;
