@@ -20,14 +20,35 @@ Eigen::MatrixXd& LowRankScratch() {
   return w;
 }
 
+// Up to this rank of C, cu^T Z and cu w are formed column by column of cu
+// (matrix-vector and rank-one products): Eigen's blocked matrix product for
+// the 1 x n times n x r of theta* (C = J) cost ~3x the flops' worth in
+// packing and blocking (callgrind, docs/sdp_solver.md Sec. 7.11).
+constexpr int kLowRankByColumns = 4;
+
+// w = cu^T Z (q x r).
+template <typename Rows>
+void LowRankProduct(const Block& b, const Rows& Z, Eigen::MatrixXd* w) {
+  w->resize(b.cu.cols(), Z.cols());
+  if (b.cu.cols() > kLowRankByColumns) {
+    w->noalias() = b.cu.transpose() * Z;
+    return;
+  }
+  for (int l = 0; l < b.cu.cols(); ++l)
+    w->row(l).noalias() = b.cu.col(l).transpose() * Z;
+}
+
 // out += 2 cu diag(cs) cu^T Z (the low-rank objective of a block).
 void AddLowRankObjective(const Block& b, const Eigen::Map<const RowMatrix>& Z,
                          Eigen::Map<RowMatrix>* out) {
   Eigen::MatrixXd& w = LowRankScratch();
-  w.resize(b.cu.cols(), Z.cols());
-  w.noalias() = b.cu.transpose() * Z;
+  LowRankProduct(b, Z, &w);
   for (int l = 0; l < w.rows(); ++l) w.row(l) *= 2.0 * b.cs(l);
-  out->noalias() += b.cu * w;
+  if (b.cu.cols() > kLowRankByColumns) {
+    out->noalias() += b.cu * w;
+    return;
+  }
+  for (int l = 0; l < w.rows(); ++l) out->noalias() += b.cu.col(l) * w.row(l);
 }
 
 }  // namespace
@@ -41,8 +62,7 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
     const auto Yk = Y(x, static_cast<int>(k));
     if (b.low_rank_c()) {
       Eigen::MatrixXd& w = LowRankScratch();
-      w.resize(b.cu.cols(), Yk.cols());
-      w.noalias() = b.cu.transpose() * Yk;
+      LowRankProduct(b, Yk, &w);
       *obj += w.rowwise().squaredNorm().dot(b.cs);
       for (int p : b.alm_pos) {
         const int r = b.prow[p], c = b.pcol[p];
