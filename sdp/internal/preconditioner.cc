@@ -230,14 +230,20 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
   }
   // The lower triangle of c / sigma I + J_t J_t^T on its fixed pattern
   // (BuildGramPattern; the sparse product jt_ * jt_^T was ~4% of theta1).
+  // Summed one product at a time over the shared variables in increasing
+  // order, as the sparse product did: the same values bit for bit. (Eigen's
+  // packet dot instead sent cmu_12_02_01_all_frame251 down another path,
+  // 2.6 -> 22 s; docs/sdp_solver.md Sec. 7.11.)
   {
     double* g = gram_.valuePtr();
     std::fill(g, g + gram_.nonZeros(), 0.0);
     const double* v = jt_.valuePtr();
     for (const GramTerm& t : gram_terms_) {
-      g[t.value] +=
-          Eigen::Map<const Eigen::VectorXd>(v + t.first, t.length)
-              .dot(Eigen::Map<const Eigen::VectorXd>(v + t.second, t.length));
+      const double* p = v + t.first;
+      const double* q = v + t.second;
+      double sum = g[t.value];
+      for (int i = 0; i < t.length; ++i) sum += p[i] * q[i];
+      g[t.value] = sum;
     }
     for (int a = 0; a < m; ++a) g[gram_diagonal_[a]] += c / sigma;
   }
