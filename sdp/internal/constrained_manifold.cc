@@ -44,7 +44,17 @@ constexpr int kMaxCgSteps = 500;
 constexpr double kLicqRatio = 1e-3;
 // Feasibility target of the restoration (scaled ||h||, times 1 + ||b||).
 constexpr double kFeasibility = 1e-13;
-constexpr double kAcceptFeasibility = 1e-10;
+// Trial points: restored to kTrialFeasibility and accepted up to
+// kAcceptFeasibility (their f corrected by -y^T h); the iterate at exit is
+// restored to kFeasibility. The trust region needs neither to the
+// restoration's round-off floor: theta1 seeds 1-5 (callgrind Solver::Solve,
+// docs/sdp_solver.md Sec. 7.11) 445.0 M in all with 1e-13 / 1e-10,
+// 438.4 / 427.3 / 425.7 / 424.4 M with 1e-11 / 1e-9, 1e-11 / 1e-8,
+// 1e-10 / 1e-8, 1e-9 / 1e-8 (fewer chord steps and trial
+// refactorisations), 432.0 with 1e-10 / 3e-8 and 441.1 with 1e-8 / 1e-6
+// (one seed's ALM after the hand-off doubled).
+constexpr double kTrialFeasibility = 1e-10;
+constexpr double kAcceptFeasibility = 1e-8;
 // Chord steps of the retraction (3-10, with 2-4 Newton-chord steps after the
 // refactorisation: theta1 within 3%); Newton steps of the initial
 // restoration.
@@ -551,6 +561,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   // A trial point is kept with a residual up to this (its f corrected by
   // -y^T h); the restoration aims at feas.
   const double accept_feas = kAcceptFeasibility * (1.0 + model_.b().norm());
+  const double trial_feas = kTrialFeasibility * (1.0 + model_.b().norm());
   const double newton_reach = kNewtonReach * (1.0 + model_.b().norm());
   // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
   {
@@ -590,9 +601,33 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   radius_ = std::max(radius_, 1e-8 * xnorm);
   Eigen::VectorXd eta, heta, xt, h;
   double gnorm = grad_.norm();
+  // The iterate's G is a trial point's reused factor (below), or x is only
+  // within accept_feas of M: exits other than a LICQ failure (after which
+  // the augmented Lagrangian takes over from x and y) restore x to feas and
+  // linearize it with a fresh factor, so that the certificate sees exact
+  // multipliers.
+  bool reused = false;
+  const auto exact_at_exit = [&]() {
+    base().Restore(x, feas, kRetractionSteps);
+    if (!Linearize(*x)) {
+      res.licq_failed = true;
+      return false;
+    }
+    *y = y_;
+    gnorm = grad_.norm();
+    reused = false;
+    return true;
+  };
   while (true) {
     res.gradient_norm = gnorm;
     if (gnorm <= tolerance) {
+      if (reused) {
+        if (!exact_at_exit()) break;
+        if (gnorm > tolerance) continue;
+        res.gradient_norm = gnorm;
+      } else if (base().Residual(*x, &h) > feas) {
+        base().Restore(x, feas, kRetractionSteps);  // x moves by O(h)
+      }
       res.converged = true;
       break;
     }
@@ -607,14 +642,14 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
     xt = *x + eta;
     model_.Retract(&xt);
-    double r = base().Restore(&xt, feas, kRetractionSteps, newton_reach);
+    double r = base().Restore(&xt, trial_feas, kRetractionSteps, newton_reach);
     bool trial_factored = false;
     for (int s = 0;
          s < kRetractionNewton && r > accept_feas && r <= newton_reach; ++s) {
       ++factorizations_;
       trial_factored = trial().Factorize(xt, kLicqRatio);
       if (!trial_factored) break;
-      r = trial().Restore(&xt, feas, 2);
+      r = trial().Restore(&xt, trial_feas, 2);
     }
     double rho = -std::numeric_limits<double>::infinity();
     double ft = 0.0;
@@ -650,6 +685,7 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     // the hand-off gradient (theta1: 16 of 40 factorisations saved,
     // docs/sdp_solver.md Sec. 7.11).
     if (trial_factored) base_ = 1 - base_;
+    reused = trial_factored;
     if (!Linearize(*x, !trial_factored)) {
       // LICQ fails at the new point: stop at the last good one.
       x->swap(xt);
@@ -658,6 +694,11 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     }
     *y = y_;
     gnorm = grad_.norm();
+  }
+  if (!res.licq_failed && !res.converged &&
+      (reused || base().Residual(*x, &h) > feas)) {
+    exact_at_exit();
+    res.gradient_norm = gnorm;
   }
   return res;
 }

@@ -323,9 +323,11 @@ TEST(ConstrainedManifold, ReplayAfterRejectionTakesTheSameSteps) {
 }
 
 // An accepted trial point that was refactorised for its Newton steps keeps
-// that factor (Minimize): G of the point before those steps. The multipliers
-// it gives at the iterate agree with a fresh factorisation there to the
-// order of the Newton correction, and the iterate is on M.
+// that factor (Minimize): G of the point before those steps. On this graph
+// LICQ fails late (the hand-off exit: x and y are the last good iterate,
+// G's pivot ratio ~1e-3 there), and the multipliers of the reused factor
+// agree with a fresh factorisation to the Newton correction times the
+// condition of G; the iterate is within the acceptance residual of M.
 TEST(ConstrainedManifold, ReusedTrialFactorGivesTheIterateMultipliers) {
   std::mt19937 rng(1);
   std::vector<std::pair<int, int>> edges;
@@ -343,25 +345,56 @@ TEST(ConstrainedManifold, ReusedTrialFactorGivesTheIterateMultipliers) {
   for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
   model.Retract(&x);
   internal::ConstrainedManifoldSolver solver(model);
-  // A loose tolerance: the trust region stops at a point reached by a
-  // refactorised trial (most steps here).
   const internal::ConstrainedResult res = solver.Minimize(
       &x, &y, 1e-3, 200, internal::Clock::now() + std::chrono::seconds(10));
   ASSERT_GT(res.iterations, 5);
-  // (LICQ fails late on this graph: x and y are then the last good iterate.)
+  ASSERT_EQ(y.size(), model.num_alm());
   // Fewer factorisations than accepted steps plus trial refactorisations:
-  // at most one per step after the restoration (it takes <= 6 here).
+  // at most one per step after the restoration (it takes <= 6 here; 115 in
+  // 84 steps without the reuse).
   EXPECT_LE(solver.factorizations(), res.iterations + 6);
   internal::ConstraintProjector fresh(model);
   Eigen::VectorXd h;
-  EXPECT_LE(fresh.Residual(x, &h), 1e-10);
+  EXPECT_LE(fresh.Residual(x, &h), 1e-8);
   ASSERT_TRUE(fresh.Factorize(x, 0.0));
   Eigen::VectorXd g = Eigen::VectorXd::Zero(model.num_vars());
   model.Backward(x, Eigen::VectorXd::Zero(model.num_alm()), &g);
   model.Project(x, &g);
   Eigen::VectorXd y_fresh;
   fresh.Multipliers(x, g, &y_fresh);
-  EXPECT_LE((y - y_fresh).norm(), 1e-6 * (1.0 + y_fresh.norm()));
+  EXPECT_LE((y - y_fresh).norm(),
+            1e-6 / fresh.pivot_ratio() * (1.0 + y_fresh.norm()));
+}
+
+// Where the trust region converges on M (LICQ holds: the Stiefel problem
+// above), the exit restores x onto M and linearizes it with a fresh factor:
+// exact multipliers for the certificate.
+TEST(ConstrainedManifold, ConvergedExitIsOnMWithFreshMultipliers) {
+  const Problem problem = StiefelProblem();
+  internal::Model model;
+  std::string error;
+  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
+  model.set_rank(0, 3);
+  model.Layout();
+  std::mt19937 rng(2);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x(model.num_vars()), y;
+  for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
+  model.Retract(&x);
+  internal::ConstrainedManifoldSolver solver(model);
+  const internal::ConstrainedResult res = solver.Minimize(
+      &x, &y, 1e-9, 500, internal::Clock::now() + std::chrono::seconds(10));
+  ASSERT_TRUE(res.converged);
+  internal::ConstraintProjector fresh(model);
+  Eigen::VectorXd h;
+  EXPECT_LE(fresh.Residual(x, &h), 1e-12);
+  ASSERT_TRUE(fresh.Factorize(x, 0.0));
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.num_vars());
+  model.Backward(x, Eigen::VectorXd::Zero(model.num_alm()), &g);
+  model.Project(x, &g);
+  Eigen::VectorXd y_fresh;
+  fresh.Multipliers(x, g, &y_fresh);
+  EXPECT_LE((y - y_fresh).norm(), 1e-8 * (1.0 + y_fresh.norm()));
 }
 
 TEST(ConstrainedManifold, DeterministicForASeed) {
