@@ -320,7 +320,10 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
     for (int a = 0; a < m; ++a) u_(perm(a)) = w_(a);
     const auto& L = llt_.matrixL().nestedExpression();
     FactorLowerSolve(L, false, u_.data());
-    FactorLowerTransposeSolve(L, false, u_.data());
+    // In Eigen's order: the IK relaxations' paths are sensitive to the
+    // rounding here (with partial sums hand_all_noisy_3 no longer converged
+    // in 10 s, 1.9 s before; docs/sdp_solver.md Sec. 7.11).
+    FactorLowerTransposeSolve(L, false, u_.data(), false);
     for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
   }
   *z = r;

@@ -9,7 +9,8 @@
 // 103 x 103, ~27% of the triangle) that add chain was the hottest spot of the
 // solver by perf (docs/sdp_solver.md Sec. 7.11). The transposed solve here
 // sums into four independent partial sums (a different rounding from
-// Eigen's); the forward solve does Eigen's operations in Eigen's order.
+// Eigen's) or, on request, in Eigen's order; the forward solve does Eigen's
+// operations in Eigen's order.
 #ifndef CERES_IK_SDP_INTERNAL_SPARSE_SOLVE_H_
 #define CERES_IK_SDP_INTERNAL_SPARSE_SOLVE_H_
 
@@ -41,9 +42,11 @@ inline void FactorLowerSolve(const Eigen::SparseMatrix<double>& L,
   }
 }
 
-// x <- L^{-T} x (layouts as above).
+// x <- L^{-T} x (layouts as above). partial_sums = false: one running sum
+// in Eigen's order, the same values as matrixU().solveInPlace bit for bit.
 inline void FactorLowerTransposeSolve(const Eigen::SparseMatrix<double>& L,
-                                      bool unit_diagonal, double* x) {
+                                      bool unit_diagonal, double* x,
+                                      bool partial_sums = true) {
   const int n = static_cast<int>(L.cols());
   const int* outer = L.outerIndexPtr();
   const int* inner = L.innerIndexPtr();
@@ -53,6 +56,12 @@ inline void FactorLowerTransposeSolve(const Eigen::SparseMatrix<double>& L,
     const int end = outer[i + 1];
     const double diagonal = unit_diagonal ? 1.0 : value[p];
     if (!unit_diagonal) ++p;
+    if (!partial_sums) {
+      double t = x[i];
+      for (; p < end; ++p) t -= value[p] * x[inner[p]];
+      x[i] = unit_diagonal ? t : t / diagonal;
+      continue;
+    }
     double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     for (; p + 4 <= end; p += 4) {
       s0 += value[p] * x[inner[p]];

@@ -49,10 +49,12 @@ TEST(SparseSolve, LltFactorMatchesEigen) {
     FactorLowerSolve(L, false, forward.data());
     llt.matrixL().solveInPlace(eigen_forward);
     EXPECT_EQ(forward, eigen_forward);
-    Eigen::VectorXd back = b, eigen_back = b;
+    Eigen::VectorXd back = b, eigen_back = b, in_order = b;
     FactorLowerTransposeSolve(L, false, back.data());
     llt.matrixU().solveInPlace(eigen_back);
     EXPECT_LE((back - eigen_back).norm(), 1e-12 * eigen_back.norm());
+    FactorLowerTransposeSolve(L, false, in_order.data(), false);
+    EXPECT_EQ(in_order, eigen_back);
     // The whole solve, permutation included, against a dense solve of A.
     const auto& perm = llt.permutationP().indices();
     Eigen::VectorXd u(n), x(n);
@@ -78,10 +80,12 @@ TEST(SparseSolve, LdltFactorMatchesEigen) {
     FactorLowerSolve(L, true, forward.data());
     ldlt.matrixL().solveInPlace(eigen_forward);
     EXPECT_EQ(forward, eigen_forward);
-    Eigen::VectorXd back = b, eigen_back = b;
+    Eigen::VectorXd back = b, eigen_back = b, in_order = b;
     FactorLowerTransposeSolve(L, true, back.data());
     ldlt.matrixU().solveInPlace(eigen_back);
     EXPECT_LE((back - eigen_back).norm(), 1e-12 * eigen_back.norm());
+    FactorLowerTransposeSolve(L, true, in_order.data(), false);
+    EXPECT_EQ(in_order, eigen_back);
     // Zero entries of the right side (the forward solve skips them).
     Eigen::VectorXd sparse_b = Eigen::VectorXd::Zero(n);
     sparse_b(n / 2) = 1.0;
