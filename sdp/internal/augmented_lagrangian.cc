@@ -55,15 +55,17 @@ void AddLowRankObjective(const Block& b, const Eigen::Map<const RowMatrix>& Z,
 
 void Model::Forward(const Eigen::VectorXd& x, double* obj,
                     Eigen::VectorXd* ax) const {
-  *obj = 0.0;
+  double f = 0.0;
   ax->setZero(num_alm());
   for (size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     const auto Yk = Y(x, static_cast<int>(k));
     if (b.low_rank_c()) {
-      Eigen::MatrixXd& w = LowRankScratch();
-      LowRankProduct(b, Yk, &w);
-      *obj += w.rowwise().squaredNorm().dot(b.cs);
+      if (obj != nullptr) {
+        Eigen::MatrixXd& w = LowRankScratch();
+        LowRankProduct(b, Yk, &w);
+        f += w.rowwise().squaredNorm().dot(b.cs);
+      }
       for (int p : b.alm_pos) {
         const int r = b.prow[p], c = b.pcol[p];
         double d = Yk.row(r).dot(Yk.row(c));
@@ -79,12 +81,13 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
       const int r = b.prow[p], c = b.pcol[p];
       double d = Yk.row(r).dot(Yk.row(c));
       if (r != c) d *= 2.0;
-      *obj += b.pc[p] * d;
+      f += b.pc[p] * d;
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         (*ax)(b.cidx[q]) += b.cval[q] * d;
       }
     }
   }
+  if (obj != nullptr) *obj = f;
 }
 
 void Model::DenseConstraintJacobian(const Eigen::VectorXd& x,

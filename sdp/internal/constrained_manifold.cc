@@ -114,8 +114,7 @@ bool ConstraintProjector::HasIdentityGroups(const Model& model) {
 
 double ConstraintProjector::Residual(const Eigen::VectorXd& x,
                                      Eigen::VectorXd* h) const {
-  double obj;
-  model_.Forward(x, &obj, h);
+  model_.Forward(x, nullptr, h);  // A(X) only
   *h -= model_.b();
   const double r = h->norm();
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();

@@ -91,7 +91,8 @@ class Model {
 
   // ---- The augmented Lagrangian and its derivatives (eq. 4, 5), scaled
   // units (augmented_lagrangian.cc).
-  // Objective <C, X> and A(X).
+  // Objective <C, X> (obj may be null: A(X) only, without the low-rank
+  // objective's products) and A(X).
   void Forward(const Eigen::VectorXd& x, double* obj,
                Eigen::VectorXd* ax) const;
   // grad += 2 (C - sum lambda_i A_i) Y.
