@@ -3,6 +3,7 @@
 // the whole factor vector.
 #include "sdp/internal/manifold.h"
 #include "sdp/internal/model.h"
+#include "sdp/internal/row_axpy.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -122,9 +123,9 @@ void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
         coef -= lambda(b.cidx[q]) * b.cval[q];
       }
       if (coef == 0.0) return;
-      const int r = b.prow[p], c = b.pcol[p];
-      Gk.row(r) += (2.0 * coef) * Yk.row(c);
-      if (r != c) Gk.row(c) += (2.0 * coef) * Yk.row(r);
+      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+      RowAxpy(2.0 * coef, Yk.data() + c * n, Gk.data() + r * n, n);
+      if (r != c) RowAxpy(2.0 * coef, Yk.data() + r * n, Gk.data() + c * n, n);
     };
     if (b.low_rank_c()) {
       AddLowRankObjective(b, Yk, &Gk);
@@ -165,9 +166,9 @@ void Model::ApplyCoefficients(const std::vector<std::vector<double>>& coef,
     const auto add = [&](int p) {
       const double c = 2.0 * coef[k][p];
       if (c == 0.0) return;
-      const int r = b.prow[p], cc = b.pcol[p];
-      Ok.row(r) += c * Zk.row(cc);
-      if (r != cc) Ok.row(cc) += c * Zk.row(r);
+      const int r = b.prow[p], cc = b.pcol[p], n = b.rank;
+      RowAxpy(c, Zk.data() + cc * n, Ok.data() + r * n, n);
+      if (r != cc) RowAxpy(c, Zk.data() + r * n, Ok.data() + cc * n, n);
     };
     if (b.low_rank_c()) {
       AddLowRankObjective(b, Zk, &Ok);
@@ -224,9 +225,9 @@ void Model::ApplyConstraints(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
       }
       if (c == 0.0) return;
       c *= 2.0;
-      const int r = b.prow[p], cc = b.pcol[p];
-      Ok.row(r) += c * Yk.row(cc);
-      if (r != cc) Ok.row(cc) += c * Yk.row(r);
+      const int r = b.prow[p], cc = b.pcol[p], n = b.rank;
+      RowAxpy(c, Yk.data() + cc * n, Ok.data() + r * n, n);
+      if (r != cc) RowAxpy(c, Yk.data() + r * n, Ok.data() + cc * n, n);
     };
     if (b.low_rank_c()) {
       for (int p : b.alm_pos) add(p);

@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include "sdp/internal/row_axpy.h"
 #include "sdp/internal/sparse_solve.h"
 
 namespace ceres_ik {
@@ -258,8 +259,10 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
       const int r = b.prow[p], c = b.pcol[p];
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         const double v = 2.0 * b.cval[q];
-        v_.row(st.slot_r[q]) += v * Yk.row(c);
-        if (r != c) v_.row(st.slot_c[q]) += v * Yk.row(r);
+        const int n = b.rank;
+        RowAxpy(v, Yk.data() + c * n, v_.data() + st.slot_r[q] * n, n);
+        if (r != c)
+          RowAxpy(v, Yk.data() + r * n, v_.data() + st.slot_c[q] * n, n);
       }
     }
     double* kv = sparse_ ? k_.valuePtr() : nullptr;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sdp/internal/manifold.h"
+#include "sdp/internal/row_axpy.h"
 #include "sdp/internal/sparse_solve.h"
 
 namespace ceres_ik {
@@ -203,8 +204,9 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
       const Term& term = terms_[t];
       const auto Yk = model_.Y(x, term.block);
       RowMatrix& V = scratch_[term.block];
-      V.row(term.i) += term.v * Yk.row(term.j);
-      V.row(term.j) += term.v * Yk.row(term.i);
+      const int n = static_cast<int>(V.cols());
+      RowAxpy(term.v, Yk.data() + term.j * n, V.data() + term.i * n, n);
+      RowAxpy(term.v, Yk.data() + term.i * n, V.data() + term.j * n, n);
     }
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];
@@ -330,9 +332,9 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
   for (int a = 0; a < m; ++a) {
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];
-      z->segment(unit.var_begin, unit.length) -=
-          w_(a) * Eigen::Map<const Eigen::VectorXd>(values + unit.value_begin,
-                                                    unit.length);
+      // z - w v elementwise, as the Eigen expression did.
+      RowAxpy(-w_(a), values + unit.value_begin, z->data() + unit.var_begin,
+              unit.length);
     }
   }
 }
