@@ -68,8 +68,8 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
         f += w.rowwise().squaredNorm().dot(b.cs);
       }
       for (int p : b.alm_pos) {
-        const int r = b.prow[p], c = b.pcol[p];
-        double d = Yk.row(r).dot(Yk.row(c));
+        const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+        double d = RowDot(Yk.data() + r * n, Yk.data() + c * n, n);
         if (r != c) d *= 2.0;
         for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
           (*ax)(b.cidx[q]) += b.cval[q] * d;
@@ -79,8 +79,8 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
     }
     const int np = static_cast<int>(b.prow.size());
     for (int p = 0; p < np; ++p) {
-      const int r = b.prow[p], c = b.pcol[p];
-      double d = Yk.row(r).dot(Yk.row(c));
+      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+      double d = RowDot(Yk.data() + r * n, Yk.data() + c * n, n);
       if (r != c) d *= 2.0;
       f += b.pc[p] * d;
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
@@ -191,10 +191,12 @@ void Model::LinearizedA(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
     const auto Uk = Y(u, static_cast<int>(k));
     const auto add = [&](int p) {
       if (b.pstart[p] == b.pstart[p + 1]) return;
-      const int r = b.prow[p], c = b.pcol[p];
-      const double d =
-          r == c ? 2.0 * Yk.row(r).dot(Uk.row(r))
-                 : 2.0 * (Yk.row(r).dot(Uk.row(c)) + Uk.row(r).dot(Yk.row(c)));
+      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+      const double* y = Yk.data();
+      const double* u = Uk.data();
+      const double d = r == c ? 2.0 * RowDot(y + r * n, u + r * n, n)
+                              : 2.0 * (RowDot(y + r * n, u + c * n, n) +
+                                       RowDot(u + r * n, y + c * n, n));
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         (*delta)(b.cidx[q]) += b.cval[q] * d;
       }

@@ -293,8 +293,8 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
         gu_.resize(nc, nc);
         for (int s = 0; s < nc; ++s)
           for (int t = s; t < nc; ++t)
-            gu_(s, t) =
-                v_.row(st.row_start[a0] + s).dot(v_.row(st.row_start[a0] + t));
+            gu_(s, t) = RowDot(v_.data() + (st.row_start[a0] + s) * r,
+                               v_.data() + (st.row_start[a0] + t) * r, r);
       }
       for (int s = 0; s < nc; ++s) {
         const int i = st.unit_cons[c0 + s];

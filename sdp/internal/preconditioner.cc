@@ -304,9 +304,8 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
     double s = 0.0;
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];
-      s += Eigen::Map<const Eigen::VectorXd>(values + unit.value_begin,
-                                             unit.length)
-               .dot(r.segment(unit.var_begin, unit.length));
+      s += RowDot(values + unit.value_begin, r.data() + unit.var_begin,
+                  unit.length);
     }
     w_(a) = s;
   }

@@ -36,6 +36,56 @@ constexpr std::array<AxpyFunction, sizeof...(I)> FixedAxpyTable(
 inline constexpr std::array<AxpyFunction, kMaxFixedRow> kFixedAxpy =
     FixedAxpyTable(std::make_integer_sequence<int, kMaxFixedRow>{});
 
+// sum_i x[i] y[i] in the order of Eigen's dynamic-size dot on contiguous
+// rows (Redux.h, LinearVectorizedTraversal: the expression has no direct
+// access, so packets start at 0; two 2-wide accumulators over blocks of 4,
+// summed, one more packet, the two lanes, then the odd tail), so the result
+// is bit for bit `x_row.dot(y_row)` with SSE2's 2-wide packets (the x86-64
+// baseline this project builds for). Tested against Eigen for n = 1..40.
+template <int N>
+double FixedDot(const double* x, const double* y) {
+  using P = Eigen::Matrix<double, 2, 1>;
+  const auto pk = [&](int i) {
+    return Eigen::Map<const P>(x + i).cwiseProduct(Eigen::Map<const P>(y + i));
+  };
+  constexpr int kSize = N / 2 * 2, kSize2 = N / 4 * 4;
+  if constexpr (kSize == 0) {
+    return x[0] * y[0];
+  } else {
+    P acc0 = pk(0);
+    if constexpr (kSize > 2) {
+      P acc1 = pk(2);
+      for (int i = 4; i < kSize2; i += 4) {
+        acc0 += pk(i);
+        acc1 += pk(i + 2);
+      }
+      acc0 += acc1;
+      if constexpr (kSize > kSize2) acc0 += pk(kSize2);
+    }
+    double res = acc0(0) + acc0(1);
+    if constexpr (N > kSize) res += x[N - 1] * y[N - 1];
+    return res;
+  }
+}
+
+using DotFunction = double (*)(const double*, const double*);
+
+template <int... I>
+constexpr std::array<DotFunction, sizeof...(I)> FixedDotTable(
+    std::integer_sequence<int, I...>) {
+  return {&FixedDot<I + 1>...};
+}
+
+inline constexpr std::array<DotFunction, kMaxFixedRow> kFixedDot =
+    FixedDotTable(std::make_integer_sequence<int, kMaxFixedRow>{});
+
+// x . y over n entries (n >= 1), bit for bit as Eigen's dot (above).
+inline double RowDot(const double* x, const double* y, int n) {
+  if (n >= 1 && n <= kMaxFixedRow) return kFixedDot[n - 1](x, y);
+  return Eigen::Map<const Eigen::VectorXd>(x, n).dot(
+      Eigen::Map<const Eigen::VectorXd>(y, n));
+}
+
 // y[i] += a x[i], i < n (x and y do not overlap).
 inline void RowAxpy(double a, const double* x, double* y, int n) {
   if (n >= 1 && n <= kMaxFixedRow) {

@@ -8,3 +8,4 @@ ceres_ik_test(sdp_preconditioner_test SOURCES preconditioner_test.cc LIBS CeresI
 ceres_ik_test(sdp_augmented_lagrangian_test SOURCES augmented_lagrangian_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_constrained_manifold_test SOURCES constrained_manifold_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_sparse_solve_test SOURCES sparse_solve_test.cc LIBS CeresIk::sdp)
+ceres_ik_test(sdp_row_axpy_test SOURCES row_axpy_test.cc LIBS CeresIk::sdp)
