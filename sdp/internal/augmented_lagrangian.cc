@@ -3,6 +3,7 @@
 // the whole factor vector.
 #include "sdp/internal/manifold.h"
 #include "sdp/internal/model.h"
+#include "sdp/internal/row_axpy.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -10,28 +11,65 @@ namespace internal {
 
 namespace {
 
+// The q x r product cu^T Y of a low-rank objective. Forward and
+// AddLowRankObjective run in every Hessian-vector product, chord step and
+// evaluation; a heap temporary each time (two in AddLowRankObjective) was
+// most of theta1's ~2000 allocations per solve and ~4% of its wall time in
+// malloc / free (perf; docs/sdp_solver.md Sec. 7.11). Per thread, reused.
+Eigen::MatrixXd& LowRankScratch() {
+  thread_local Eigen::MatrixXd w;
+  return w;
+}
+
+// Up to this rank of C, cu^T Z and cu w are formed column by column of cu
+// (matrix-vector and rank-one products): Eigen's blocked matrix product for
+// the 1 x n times n x r of theta* (C = J) cost ~3x the flops' worth in
+// packing and blocking (callgrind, docs/sdp_solver.md Sec. 7.11).
+constexpr int kLowRankByColumns = 4;
+
+// w = cu^T Z (q x r).
+template <typename Rows>
+void LowRankProduct(const Block& b, const Rows& Z, Eigen::MatrixXd* w) {
+  w->resize(b.cu.cols(), Z.cols());
+  if (b.cu.cols() > kLowRankByColumns) {
+    w->noalias() = b.cu.transpose() * Z;
+    return;
+  }
+  for (int l = 0; l < b.cu.cols(); ++l)
+    w->row(l).noalias() = b.cu.col(l).transpose() * Z;
+}
+
 // out += 2 cu diag(cs) cu^T Z (the low-rank objective of a block).
 void AddLowRankObjective(const Block& b, const Eigen::Map<const RowMatrix>& Z,
                          Eigen::Map<RowMatrix>* out) {
-  const Eigen::MatrixXd w = b.cu.transpose() * Z;
-  out->noalias() += b.cu * ((2.0 * b.cs).asDiagonal() * w);
+  Eigen::MatrixXd& w = LowRankScratch();
+  LowRankProduct(b, Z, &w);
+  for (int l = 0; l < w.rows(); ++l) w.row(l) *= 2.0 * b.cs(l);
+  if (b.cu.cols() > kLowRankByColumns) {
+    out->noalias() += b.cu * w;
+    return;
+  }
+  for (int l = 0; l < w.rows(); ++l) out->noalias() += b.cu.col(l) * w.row(l);
 }
 
 }  // namespace
 
 void Model::Forward(const Eigen::VectorXd& x, double* obj,
                     Eigen::VectorXd* ax) const {
-  *obj = 0.0;
+  double f = 0.0;
   ax->setZero(num_alm());
   for (size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     const auto Yk = Y(x, static_cast<int>(k));
     if (b.low_rank_c()) {
-      const Eigen::MatrixXd w = b.cu.transpose() * Yk;
-      *obj += w.rowwise().squaredNorm().dot(b.cs);
+      if (obj != nullptr) {
+        Eigen::MatrixXd& w = LowRankScratch();
+        LowRankProduct(b, Yk, &w);
+        f += w.rowwise().squaredNorm().dot(b.cs);
+      }
       for (int p : b.alm_pos) {
-        const int r = b.prow[p], c = b.pcol[p];
-        double d = Yk.row(r).dot(Yk.row(c));
+        const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+        double d = RowDot(Yk.data() + r * n, Yk.data() + c * n, n);
         if (r != c) d *= 2.0;
         for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
           (*ax)(b.cidx[q]) += b.cval[q] * d;
@@ -41,15 +79,16 @@ void Model::Forward(const Eigen::VectorXd& x, double* obj,
     }
     const int np = static_cast<int>(b.prow.size());
     for (int p = 0; p < np; ++p) {
-      const int r = b.prow[p], c = b.pcol[p];
-      double d = Yk.row(r).dot(Yk.row(c));
+      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+      double d = RowDot(Yk.data() + r * n, Yk.data() + c * n, n);
       if (r != c) d *= 2.0;
-      *obj += b.pc[p] * d;
+      f += b.pc[p] * d;
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         (*ax)(b.cidx[q]) += b.cval[q] * d;
       }
     }
   }
+  if (obj != nullptr) *obj = f;
 }
 
 void Model::DenseConstraintJacobian(const Eigen::VectorXd& x,
@@ -84,9 +123,9 @@ void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
         coef -= lambda(b.cidx[q]) * b.cval[q];
       }
       if (coef == 0.0) return;
-      const int r = b.prow[p], c = b.pcol[p];
-      Gk.row(r) += (2.0 * coef) * Yk.row(c);
-      if (r != c) Gk.row(c) += (2.0 * coef) * Yk.row(r);
+      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+      RowAxpy(2.0 * coef, Yk.data() + c * n, Gk.data() + r * n, n);
+      if (r != c) RowAxpy(2.0 * coef, Yk.data() + r * n, Gk.data() + c * n, n);
     };
     if (b.low_rank_c()) {
       AddLowRankObjective(b, Yk, &Gk);
@@ -127,9 +166,9 @@ void Model::ApplyCoefficients(const std::vector<std::vector<double>>& coef,
     const auto add = [&](int p) {
       const double c = 2.0 * coef[k][p];
       if (c == 0.0) return;
-      const int r = b.prow[p], cc = b.pcol[p];
-      Ok.row(r) += c * Zk.row(cc);
-      if (r != cc) Ok.row(cc) += c * Zk.row(r);
+      const int r = b.prow[p], cc = b.pcol[p], n = b.rank;
+      RowAxpy(c, Zk.data() + cc * n, Ok.data() + r * n, n);
+      if (r != cc) RowAxpy(c, Zk.data() + r * n, Ok.data() + cc * n, n);
     };
     if (b.low_rank_c()) {
       AddLowRankObjective(b, Zk, &Ok);
@@ -152,10 +191,12 @@ void Model::LinearizedA(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
     const auto Uk = Y(u, static_cast<int>(k));
     const auto add = [&](int p) {
       if (b.pstart[p] == b.pstart[p + 1]) return;
-      const int r = b.prow[p], c = b.pcol[p];
-      const double d =
-          r == c ? 2.0 * Yk.row(r).dot(Uk.row(r))
-                 : 2.0 * (Yk.row(r).dot(Uk.row(c)) + Uk.row(r).dot(Yk.row(c)));
+      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
+      const double* y = Yk.data();
+      const double* u = Uk.data();
+      const double d = r == c ? 2.0 * RowDot(y + r * n, u + r * n, n)
+                              : 2.0 * (RowDot(y + r * n, u + c * n, n) +
+                                       RowDot(u + r * n, y + c * n, n));
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         (*delta)(b.cidx[q]) += b.cval[q] * d;
       }
@@ -186,9 +227,9 @@ void Model::ApplyConstraints(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
       }
       if (c == 0.0) return;
       c *= 2.0;
-      const int r = b.prow[p], cc = b.pcol[p];
-      Ok.row(r) += c * Yk.row(cc);
-      if (r != cc) Ok.row(cc) += c * Yk.row(r);
+      const int r = b.prow[p], cc = b.pcol[p], n = b.rank;
+      RowAxpy(c, Yk.data() + cc * n, Ok.data() + r * n, n);
+      if (r != cc) RowAxpy(c, Yk.data() + r * n, Ok.data() + cc * n, n);
     };
     if (b.low_rank_c()) {
       for (int p : b.alm_pos) add(p);

@@ -6,6 +6,9 @@
 #include <limits>
 #include <vector>
 
+#include "sdp/internal/row_axpy.h"
+#include "sdp/internal/sparse_solve.h"
+
 namespace ceres_ik {
 namespace sdp {
 namespace internal {
@@ -42,7 +45,17 @@ constexpr int kMaxCgSteps = 500;
 constexpr double kLicqRatio = 1e-3;
 // Feasibility target of the restoration (scaled ||h||, times 1 + ||b||).
 constexpr double kFeasibility = 1e-13;
-constexpr double kAcceptFeasibility = 1e-10;
+// Trial points: restored to kTrialFeasibility and accepted up to
+// kAcceptFeasibility (their f corrected by -y^T h); the iterate at exit is
+// restored to kFeasibility. The trust region needs neither to the
+// restoration's round-off floor: theta1 seeds 1-5 (callgrind Solver::Solve,
+// docs/sdp_solver.md Sec. 7.11) 445.0 M in all with 1e-13 / 1e-10,
+// 438.4 / 427.3 / 425.7 / 424.4 M with 1e-11 / 1e-9, 1e-11 / 1e-8,
+// 1e-10 / 1e-8, 1e-9 / 1e-8 (fewer chord steps and trial
+// refactorisations), 432.0 with 1e-10 / 3e-8 and 441.1 with 1e-8 / 1e-6
+// (one seed's ALM after the hand-off doubled).
+constexpr double kTrialFeasibility = 1e-10;
+constexpr double kAcceptFeasibility = 1e-8;
 // Chord steps of the retraction (3-10, with 2-4 Newton-chord steps after the
 // refactorisation: theta1 within 3%); Newton steps of the initial
 // restoration.
@@ -102,8 +115,7 @@ bool ConstraintProjector::HasIdentityGroups(const Model& model) {
 
 double ConstraintProjector::Residual(const Eigen::VectorXd& x,
                                      Eigen::VectorXd* h) const {
-  double obj;
-  model_.Forward(x, &obj, h);
+  model_.Forward(x, nullptr, h);  // A(X) only
   *h -= model_.b();
   const double r = h->norm();
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
@@ -247,8 +259,10 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
       const int r = b.prow[p], c = b.pcol[p];
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         const double v = 2.0 * b.cval[q];
-        v_.row(st.slot_r[q]) += v * Yk.row(c);
-        if (r != c) v_.row(st.slot_c[q]) += v * Yk.row(r);
+        const int n = b.rank;
+        RowAxpy(v, Yk.data() + c * n, v_.data() + st.slot_r[q] * n, n);
+        if (r != c)
+          RowAxpy(v, Yk.data() + r * n, v_.data() + st.slot_c[q] * n, n);
       }
     }
     double* kv = sparse_ ? k_.valuePtr() : nullptr;
@@ -279,8 +293,8 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
         gu_.resize(nc, nc);
         for (int s = 0; s < nc; ++s)
           for (int t = s; t < nc; ++t)
-            gu_(s, t) =
-                v_.row(st.row_start[a0] + s).dot(v_.row(st.row_start[a0] + t));
+            gu_(s, t) = RowDot(v_.data() + (st.row_start[a0] + s) * r,
+                               v_.data() + (st.row_start[a0] + t) * r, r);
       }
       for (int s = 0; s < nc; ++s) {
         const int i = st.unit_cons[c0 + s];
@@ -313,13 +327,15 @@ bool ConstraintProjector::Factorize(const Eigen::VectorXd& x,
   if (sparse_) {
     ldlt_.factorize(k_);
     if (ldlt_.info() != Eigen::Success) return false;
-    const Eigen::VectorXd& d = ldlt_.vectorD();
+    // vectorD() returns a copy: once per factorisation, for SolveK.
+    const Eigen::VectorXd d = ldlt_.vectorD();
     if (!(d.minCoeff() > 0.0)) return false;
+    inv_d_ = d.cwiseInverse();
     pivot_ratio_ = d.minCoeff() / d.maxCoeff();
     if (has_q_) {
       // G = K - q q^T is positive definite iff 1 - q^T K^{-1} q > 0; that
       // fraction also bounds how much of K's curvature G keeps along q.
-      kq_ = ldlt_.solve(q_);
+      SolveK(q_, &kq_);
       smw_ = 1.0 - q_.dot(kq_);
       pivot_ratio_ = std::min(pivot_ratio_, smw_);
     }
@@ -338,8 +354,24 @@ void ConstraintProjector::Solve(const Eigen::VectorXd& rhs,
     *z = llt_.solve(rhs);
     return;
   }
-  *z = ldlt_.solve(rhs);
+  SolveK(rhs, z);
   if (has_q_) *z += kq_ * (q_.dot(*z) / smw_);
+}
+
+void ConstraintProjector::SolveK(const Eigen::VectorXd& rhs,
+                                 Eigen::VectorXd* z) const {
+  // ldlt_.solve(rhs) with the transposed solve of sparse_solve.h.
+  const int m = static_cast<int>(rhs.size());
+  const auto& perm = ldlt_.permutationP().indices();
+  Eigen::VectorXd& u = solve_scratch_;
+  u.resize(m);
+  for (int a = 0; a < m; ++a) u(perm(a)) = rhs(a);
+  const auto& L = ldlt_.matrixL().nestedExpression();
+  FactorLowerSolve(L, true, u.data());
+  for (int a = 0; a < m; ++a) u(a) = inv_d_(a) * u(a);
+  FactorLowerTransposeSolve(L, true, u.data());
+  z->resize(m);
+  for (int a = 0; a < m; ++a) (*z)(a) = u(perm(a));
 }
 
 void ConstraintProjector::Project(const Eigen::VectorXd& x,
@@ -362,7 +394,8 @@ void ConstraintProjector::Multipliers(const Eigen::VectorXd& x,
 
 double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol, int steps,
                                     double stall_above) {
-  Eigen::VectorXd h;
+  // Member vectors: this runs ~8 chord steps per trial point.
+  Eigen::VectorXd& h = h_;
   double res = Residual(*xt, &h);
   for (int s = 0; s < steps && res > tol; ++s) {
     Solve(h, &w_);
@@ -371,7 +404,7 @@ double ConstraintProjector::Restore(Eigen::VectorXd* xt, double tol, int steps,
     model_.Project(*xt, &t_);
     x_try_ = *xt - t_;
     model_.Retract(&x_try_);
-    Eigen::VectorXd h_try;
+    Eigen::VectorXd& h_try = h_try_;
     const double r = Residual(x_try_, &h_try);
     if (!(r < res)) break;  // round-off floor or divergence: keep the best
     const bool stalled = r > stall_above && r > kChordStall * res;
@@ -402,9 +435,12 @@ double ConstraintProjector::DampedRestore(Eigen::VectorXd* xt, double res) {
   return res;
 }
 
-bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x) {
-  ++factorizations_;
-  if (!projector_.Factorize(x, kLicqRatio)) return false;
+bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x,
+                                          bool factorize) {
+  if (factorize) {
+    ++factorizations_;
+    if (!base().Factorize(x, kLicqRatio)) return false;
+  }
   Eigen::VectorXd h;
   double obj;
   model_.Forward(x, &obj, &h);
@@ -413,12 +449,12 @@ bool ConstrainedManifoldSolver::Linearize(const Eigen::VectorXd& x) {
   egrad_.setZero(model_.num_vars());
   model_.Backward(x, Eigen::VectorXd::Zero(m), &egrad_);  // 2 C Y
   model_.Project(x, &egrad_);
-  projector_.Multipliers(x, egrad_, &y_);
+  base().Multipliers(x, egrad_, &y_);
   egrad_.setZero(model_.num_vars());
   model_.Backward(x, y_, &egrad_);  // 2 (C - sum y_i A_i) Y
   grad_ = egrad_;
   model_.Project(x, &grad_);
-  projector_.Project(x, &grad_);
+  base().Project(x, &grad_);
   zero_res_.setZero(m);
   hessian_.Linearize(x, y_, 0.0, zero_res_, egrad_);
   return grad_.allFinite() && std::isfinite(f_);
@@ -428,7 +464,7 @@ void ConstrainedManifoldSolver::ApplyHessian(const Eigen::VectorXd& x,
                                              const Eigen::VectorXd& u,
                                              Eigen::VectorXd* out) {
   hessian_.Apply(u, out);
-  projector_.Project(x, out);
+  base().Project(x, out);
   ++cg_iterations_;
 }
 
@@ -527,22 +563,23 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   // A trial point is kept with a residual up to this (its f corrected by
   // -y^T h); the restoration aims at feas.
   const double accept_feas = kAcceptFeasibility * (1.0 + model_.b().norm());
+  const double trial_feas = kTrialFeasibility * (1.0 + model_.b().norm());
   const double newton_reach = kNewtonReach * (1.0 + model_.b().norm());
   // Onto M: Newton (Gauss-Newton with a fresh G) steps from the entry point.
   {
     Eigen::VectorXd xt = *x, h;
-    double r = projector_.Residual(xt, &h);
+    double r = base().Residual(xt, &h);
     for (int s = 0; s < kRestorationSteps && r > feas; ++s) {
       ++factorizations_;
-      if (!projector_.Factorize(xt, kLicqRatio)) {
+      if (!base().Factorize(xt, kLicqRatio)) {
         res.licq_failed = true;
         return res;
       }
       const double prev = r;
-      r = projector_.Restore(&xt, feas, 1);
+      r = base().Restore(&xt, feas, 1);
       // Far from M (IK relaxations from a random start: ||h|| ~ 1) the full
       // step can overshoot; shorter ones before giving up.
-      if (!(r < prev) && r > 1e3 * feas) r = projector_.DampedRestore(&xt, r);
+      if (!(r < prev) && r > 1e3 * feas) r = base().DampedRestore(&xt, r);
       if (!(r < prev) && r > 1e3 * feas) {
         res.licq_failed = true;
         return res;
@@ -566,9 +603,33 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
   radius_ = std::max(radius_, 1e-8 * xnorm);
   Eigen::VectorXd eta, heta, xt, h;
   double gnorm = grad_.norm();
+  // The iterate's G is a trial point's reused factor (below), or x is only
+  // within accept_feas of M: exits other than a LICQ failure (after which
+  // the augmented Lagrangian takes over from x and y) restore x to feas and
+  // linearize it with a fresh factor, so that the certificate sees exact
+  // multipliers.
+  bool reused = false;
+  const auto exact_at_exit = [&]() {
+    base().Restore(x, feas, kRetractionSteps);
+    if (!Linearize(*x)) {
+      res.licq_failed = true;
+      return false;
+    }
+    *y = y_;
+    gnorm = grad_.norm();
+    reused = false;
+    return true;
+  };
   while (true) {
     res.gradient_norm = gnorm;
     if (gnorm <= tolerance) {
+      if (reused) {
+        if (!exact_at_exit()) break;
+        if (gnorm > tolerance) continue;
+        res.gradient_norm = gnorm;
+      } else if (base().Residual(*x, &h) > feas) {
+        base().Restore(x, feas, kRetractionSteps);  // x moves by O(h)
+      }
       res.converged = true;
       break;
     }
@@ -583,12 +644,14 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     const double mdec = -(grad_.dot(eta) + 0.5 * eta.dot(heta));
     xt = *x + eta;
     model_.Retract(&xt);
-    double r = projector_.Restore(&xt, feas, kRetractionSteps, newton_reach);
+    double r = base().Restore(&xt, trial_feas, kRetractionSteps, newton_reach);
+    bool trial_factored = false;
     for (int s = 0;
          s < kRetractionNewton && r > accept_feas && r <= newton_reach; ++s) {
       ++factorizations_;
-      if (!trial_projector_.Factorize(xt, kLicqRatio)) break;
-      r = trial_projector_.Restore(&xt, feas, 2);
+      trial_factored = trial().Factorize(xt, kLicqRatio);
+      if (!trial_factored) break;
+      r = trial().Restore(&xt, trial_feas, 2);
     }
     double rho = -std::numeric_limits<double>::infinity();
     double ft = 0.0;
@@ -617,7 +680,15 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     // projection in every Hessian-vector product was that of the previous
     // iterate or of a rejected trial point).
     x->swap(xt);
-    if (!Linearize(*x)) {
+    // With a Newton refactorisation at the trial point, that factor serves
+    // the new iterate: G there and at x differ by the 2 Newton steps
+    // (|h| <= kNewtonReach before them), i.e. in the order of the residual,
+    // and the trust region only needs x on M and the multipliers to about
+    // the hand-off gradient (theta1: 16 of 40 factorisations saved,
+    // docs/sdp_solver.md Sec. 7.11).
+    if (trial_factored) base_ = 1 - base_;
+    reused = trial_factored;
+    if (!Linearize(*x, !trial_factored)) {
       // LICQ fails at the new point: stop at the last good one.
       x->swap(xt);
       res.licq_failed = true;
@@ -625,6 +696,11 @@ ConstrainedResult ConstrainedManifoldSolver::Minimize(
     }
     *y = y_;
     gnorm = grad_.norm();
+  }
+  if (!res.licq_failed && !res.converged &&
+      (reused || base().Residual(*x, &h) > feas)) {
+    exact_at_exit();
+    res.gradient_norm = gnorm;
   }
   return res;
 }

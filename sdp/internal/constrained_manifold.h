@@ -106,6 +106,8 @@ class ConstraintProjector {
   void BuildSparsePattern();
   // z = G^{-1} rhs with the current factor.
   void Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* z) const;
+  // z = K^{-1} rhs with the sparse LDL^T factor of K.
+  void SolveK(const Eigen::VectorXd& rhs, Eigen::VectorXd* z) const;
 
   const Model& model_;
   std::vector<BlockStructure> structure_;
@@ -123,6 +125,9 @@ class ConstraintProjector {
   double smw_ = 1.0;
   Eigen::MatrixXd g_;
   Eigen::VectorXd z_, w_, t_, x_try_;
+  mutable Eigen::VectorXd solve_scratch_;  // Solve's permuted right side
+  Eigen::VectorXd inv_d_;                  // 1 / D of ldlt_
+  Eigen::VectorXd h_, h_try_;              // Restore's residuals
   double pivot_ratio_ = 0.0;
 };
 
@@ -140,8 +145,7 @@ class ConstrainedManifoldSolver {
  public:
   explicit ConstrainedManifoldSolver(const Model& model)
       : model_(model),
-        projector_(model),
-        trial_projector_(model),
+        projectors_{ConstraintProjector(model), ConstraintProjector(model)},
         hessian_(model) {}
 
   // Minimises f from *x until |grad| <= tolerance, max_iterations steps,
@@ -162,8 +166,10 @@ class ConstrainedManifoldSolver {
   }
 
  private:
-  // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x_.
-  bool Linearize(const Eigen::VectorXd& x);
+  // f, multipliers y_, Riemannian gradient grad_ and the Hessian at x.
+  // factorize = false: G's factor is that of the trial point's Newton
+  // refactorisation (see Minimize), already at x up to its Newton steps.
+  bool Linearize(const Eigen::VectorXd& x, bool factorize = true);
   void ApplyHessian(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                     Eigen::VectorXd* out);
   // Steihaug-Toint CG on Hess eta = -grad within radius_.
@@ -176,9 +182,13 @@ class ConstrainedManifoldSolver {
   void ReplayCg(Eigen::VectorXd* eta, Eigen::VectorXd* heta) const;
 
   const Model& model_;
-  ConstraintProjector projector_;
-  // Refactorised at a trial point whose chord retraction stalls.
-  ConstraintProjector trial_projector_;
+  // The base point's G (base()) and the one refactorised at a trial point
+  // whose chord retraction stalls (trial()); an accepted trial point with a
+  // refactorisation swaps the two (Minimize).
+  ConstraintProjector projectors_[2];
+  int base_ = 0;
+  ConstraintProjector& base() { return projectors_[base_]; }
+  ConstraintProjector& trial() { return projectors_[1 - base_]; }
   AugmentedLagrangianHessian hessian_;
   Eigen::VectorXd y_, grad_, egrad_, zero_res_;
   double f_ = 0.0;

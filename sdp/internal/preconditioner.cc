@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cfloat>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "sdp/internal/manifold.h"
+#include "sdp/internal/row_axpy.h"
+#include "sdp/internal/sparse_solve.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -127,11 +130,63 @@ void PenaltyPreconditioner::BuildStructure() {
   }
   jt_.resize(m, model_.num_vars());
   jt_.setFromTriplets(trip.begin(), trip.end());
+  BuildGramPattern();
   scratch_.resize(K);
   for (int k = 0; k < K; ++k)
     scratch_[k].setZero(model_.block(k).n, model_.block(k).rank);
   analyzed_nonzeros_ = -1;
   dense_ = false;
+}
+
+void PenaltyPreconditioner::BuildGramPattern() {
+  // Units of different constraints either cover the same variables or none
+  // (a unit is a whole block, a group or a row, fixed per block and row), so
+  // (J_t J_t^T)_ab is the sum, over the units a and b share, of the dot
+  // products of their values.
+  const int m = model_.num_alm();
+  std::vector<std::tuple<int, int, int, int>> uses;  // var_begin, a, ...
+  for (int a = 0; a < m; ++a) {
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u)
+      uses.emplace_back(units_[u].var_begin, a, units_[u].value_begin,
+                        units_[u].length);
+  }
+  std::sort(uses.begin(), uses.end());
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int a = 0; a < m; ++a) trip.emplace_back(a, a, 0.0);
+  std::vector<std::pair<int, int>> pairs;  // indices into uses
+  for (size_t s = 0; s < uses.size();) {
+    size_t e = s;
+    while (e < uses.size() && std::get<0>(uses[e]) == std::get<0>(uses[s])) ++e;
+    for (size_t i = s; i < e; ++i) {
+      for (size_t j = i; j < e; ++j) {
+        const int a = std::get<1>(uses[i]), b = std::get<1>(uses[j]);
+        trip.emplace_back(std::max(a, b), std::min(a, b), 0.0);
+        pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      }
+    }
+    s = e;
+  }
+  gram_.resize(m, m);
+  gram_.setFromTriplets(trip.begin(), trip.end());
+  gram_.makeCompressed();
+  const auto index = [&](int r, int c) {
+    const int* begin = gram_.innerIndexPtr() + gram_.outerIndexPtr()[c];
+    const int* end = gram_.innerIndexPtr() + gram_.outerIndexPtr()[c + 1];
+    return static_cast<int>(std::lower_bound(begin, end, r) -
+                            gram_.innerIndexPtr());
+  };
+  gram_terms_.clear();
+  for (const auto& [i, j] : pairs) {
+    const int a = std::get<1>(uses[i]), b = std::get<1>(uses[j]);
+    GramTerm t;
+    t.value = index(std::max(a, b), std::min(a, b));
+    t.first = std::get<2>(uses[i]);
+    t.second = std::get<2>(uses[j]);
+    t.length = std::get<3>(uses[i]);
+    gram_terms_.push_back(t);
+  }
+  gram_diagonal_.resize(m);
+  for (int a = 0; a < m; ++a) gram_diagonal_[a] = index(a, a);
 }
 
 bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
@@ -149,8 +204,9 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
       const Term& term = terms_[t];
       const auto Yk = model_.Y(x, term.block);
       RowMatrix& V = scratch_[term.block];
-      V.row(term.i) += term.v * Yk.row(term.j);
-      V.row(term.j) += term.v * Yk.row(term.i);
+      const int n = static_cast<int>(V.cols());
+      RowAxpy(term.v, Yk.data() + term.j * n, V.data() + term.i * n, n);
+      RowAxpy(term.v, Yk.data() + term.i * n, V.data() + term.j * n, n);
     }
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];
@@ -174,8 +230,25 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
       scratch_[unit.block].middleRows(unit.start, unit.size).setZero();
     }
   }
-  gram_ = jt_ * jt_.transpose();
-  for (int a = 0; a < m; ++a) gram_.coeffRef(a, a) += c / sigma;
+  // The lower triangle of c / sigma I + J_t J_t^T on its fixed pattern
+  // (BuildGramPattern; the sparse product jt_ * jt_^T was ~4% of theta1).
+  // Summed one product at a time over the shared variables in increasing
+  // order, as the sparse product did: the same values bit for bit. (Eigen's
+  // packet dot instead sent cmu_12_02_01_all_frame251 down another path,
+  // 2.6 -> 22 s; docs/sdp_solver.md Sec. 7.11.)
+  {
+    double* g = gram_.valuePtr();
+    std::fill(g, g + gram_.nonZeros(), 0.0);
+    const double* v = jt_.valuePtr();
+    for (const GramTerm& t : gram_terms_) {
+      const double* p = v + t.first;
+      const double* q = v + t.second;
+      double sum = g[t.value];
+      for (int i = 0; i < t.length; ++i) sum += p[i] * q[i];
+      g[t.value] = sum;
+    }
+    for (int a = 0; a < m; ++a) g[gram_diagonal_[a]] += c / sigma;
+  }
   w_.resize(m);
   u_.resize(m);
   dense_active_ = dense_;
@@ -231,9 +304,8 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
     double s = 0.0;
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];
-      s += Eigen::Map<const Eigen::VectorXd>(values + unit.value_begin,
-                                             unit.length)
-               .dot(r.segment(unit.var_begin, unit.length));
+      s += RowDot(values + unit.value_begin, r.data() + unit.var_begin,
+                  unit.length);
     }
     w_(a) = s;
   }
@@ -247,17 +319,21 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
   } else {
     const auto& perm = llt_.permutationP().indices();
     for (int a = 0; a < m; ++a) u_(perm(a)) = w_(a);
-    llt_.matrixL().solveInPlace(u_);
-    llt_.matrixU().solveInPlace(u_);
+    const auto& L = llt_.matrixL().nestedExpression();
+    FactorLowerSolve(L, false, u_.data());
+    // In Eigen's order: the IK relaxations' paths are sensitive to the
+    // rounding here (with partial sums hand_all_noisy_3 no longer converged
+    // in 10 s, 1.9 s before; docs/sdp_solver.md Sec. 7.11).
+    FactorLowerTransposeSolve(L, false, u_.data(), false);
     for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
   }
   *z = r;
   for (int a = 0; a < m; ++a) {
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];
-      z->segment(unit.var_begin, unit.length) -=
-          w_(a) * Eigen::Map<const Eigen::VectorXd>(values + unit.value_begin,
-                                                    unit.length);
+      // z - w v elementwise, as the Eigen expression did.
+      RowAxpy(-w_(a), values + unit.value_begin, z->data() + unit.var_begin,
+              unit.length);
     }
   }
 }
