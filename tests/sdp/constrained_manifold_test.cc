@@ -61,6 +61,47 @@ Solver::Summary Solve(const Problem& p, ConstraintMethod method, Solution* s) {
   return summary;
 }
 
+// A random point of the model's manifold (normal entries, retracted).
+Eigen::VectorXd RandomPointOnM(const internal::Model& model,
+                               std::mt19937* rng) {
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::VectorXd x(model.num_vars());
+  for (int i = 0; i < x.size(); ++i) x(i) = gauss(*rng);
+  model.Retract(&x);
+  return x;
+}
+
+// The theta problem of a random graph on 30 vertices (each edge with
+// probability 1/5), compiled at rank 8: trials fail and LICQ degrades near
+// its optimum. Draws the graph from *rng.
+bool RandomGraphModel(std::mt19937* rng, internal::Model* model) {
+  std::vector<std::pair<int, int>> edges;
+  for (int i = 0; i < 30; ++i)
+    for (int j = i + 1; j < 30; ++j)
+      if ((*rng)() % 100 < 20) edges.emplace_back(i, j);
+  std::string error;
+  if (!model->Build(ThetaProblem(30, edges), true, &error)) return false;
+  model->set_rank(0, 8);
+  model->Layout();
+  return true;
+}
+
+// The multipliers a fresh factorisation of G gives at x (for the objective
+// gradient projected on M), and x's residual on M.
+void FreshMultipliers(const internal::Model& model, const Eigen::VectorXd& x,
+                      Eigen::VectorXd* y, double* residual,
+                      double* pivot_ratio) {
+  internal::ConstraintProjector fresh(model);
+  Eigen::VectorXd h;
+  *residual = fresh.Residual(x, &h);
+  ASSERT_TRUE(fresh.Factorize(x, 0.0));
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.num_vars());
+  model.Backward(x, Eigen::VectorXd::Zero(model.num_alm()), &g);
+  model.Project(x, &g);
+  fresh.Multipliers(x, g, y);
+  *pivot_ratio = fresh.pivot_ratio();
+}
+
 TEST(ConstrainedManifold, SameCertifiedOptimumAsAugmentedLagrangian) {
   for (int n : {5, 7, 9}) {
     SCOPED_TRACE("C_" + std::to_string(n));
@@ -285,20 +326,9 @@ TEST(ConstrainedManifold, ChordStepsStopWhenTheyStall) {
 // where trials fail (LICQ degrades near the optimum).
 TEST(ConstrainedManifold, ReplayAfterRejectionTakesTheSameSteps) {
   std::mt19937 rng(1);
-  std::vector<std::pair<int, int>> edges;
-  for (int i = 0; i < 30; ++i)
-    for (int j = i + 1; j < 30; ++j)
-      if (rng() % 100 < 20) edges.emplace_back(i, j);
-  const Problem problem = ThetaProblem(30, edges);
   internal::Model model;
-  std::string error;
-  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
-  model.set_rank(0, 8);
-  model.Layout();
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  Eigen::VectorXd x0(model.num_vars());
-  for (int i = 0; i < x0.size(); ++i) x0(i) = gauss(rng);
-  model.Retract(&x0);
+  ASSERT_TRUE(RandomGraphModel(&rng, &model));
+  const Eigen::VectorXd x0 = RandomPointOnM(model, &rng);
   Eigen::VectorXd x[2], y[2];
   internal::ConstrainedResult res[2];
   long products[2];
@@ -330,20 +360,9 @@ TEST(ConstrainedManifold, ReplayAfterRejectionTakesTheSameSteps) {
 // condition of G; the iterate is within the acceptance residual of M.
 TEST(ConstrainedManifold, ReusedTrialFactorGivesTheIterateMultipliers) {
   std::mt19937 rng(1);
-  std::vector<std::pair<int, int>> edges;
-  for (int i = 0; i < 30; ++i)
-    for (int j = i + 1; j < 30; ++j)
-      if (rng() % 100 < 20) edges.emplace_back(i, j);
-  const Problem problem = ThetaProblem(30, edges);
   internal::Model model;
-  std::string error;
-  ASSERT_TRUE(model.Build(problem, true, &error)) << error;
-  model.set_rank(0, 8);
-  model.Layout();
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  Eigen::VectorXd x(model.num_vars()), y;
-  for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
-  model.Retract(&x);
+  ASSERT_TRUE(RandomGraphModel(&rng, &model));
+  Eigen::VectorXd x = RandomPointOnM(model, &rng), y;
   internal::ConstrainedManifoldSolver solver(model);
   const internal::ConstrainedResult res = solver.Minimize(
       &x, &y, 1e-3, 200, internal::Clock::now() + std::chrono::seconds(10));
@@ -353,17 +372,12 @@ TEST(ConstrainedManifold, ReusedTrialFactorGivesTheIterateMultipliers) {
   // at most one per step after the restoration (it takes <= 6 here; 115 in
   // 84 steps without the reuse).
   EXPECT_LE(solver.factorizations(), res.iterations + 6);
-  internal::ConstraintProjector fresh(model);
-  Eigen::VectorXd h;
-  EXPECT_LE(fresh.Residual(x, &h), 1e-8);
-  ASSERT_TRUE(fresh.Factorize(x, 0.0));
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.num_vars());
-  model.Backward(x, Eigen::VectorXd::Zero(model.num_alm()), &g);
-  model.Project(x, &g);
   Eigen::VectorXd y_fresh;
-  fresh.Multipliers(x, g, &y_fresh);
-  EXPECT_LE((y - y_fresh).norm(),
-            1e-6 / fresh.pivot_ratio() * (1.0 + y_fresh.norm()));
+  double residual = 0.0, pivot_ratio = 0.0;
+  ASSERT_NO_FATAL_FAILURE(
+      FreshMultipliers(model, x, &y_fresh, &residual, &pivot_ratio));
+  EXPECT_LE(residual, 1e-8);
+  EXPECT_LE((y - y_fresh).norm(), 1e-6 / pivot_ratio * (1.0 + y_fresh.norm()));
 }
 
 // Where the trust region converges on M (LICQ holds: the Stiefel problem
@@ -377,23 +391,16 @@ TEST(ConstrainedManifold, ConvergedExitIsOnMWithFreshMultipliers) {
   model.set_rank(0, 3);
   model.Layout();
   std::mt19937 rng(2);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  Eigen::VectorXd x(model.num_vars()), y;
-  for (int i = 0; i < x.size(); ++i) x(i) = gauss(rng);
-  model.Retract(&x);
+  Eigen::VectorXd x = RandomPointOnM(model, &rng), y;
   internal::ConstrainedManifoldSolver solver(model);
   const internal::ConstrainedResult res = solver.Minimize(
       &x, &y, 1e-9, 500, internal::Clock::now() + std::chrono::seconds(10));
   ASSERT_TRUE(res.converged);
-  internal::ConstraintProjector fresh(model);
-  Eigen::VectorXd h;
-  EXPECT_LE(fresh.Residual(x, &h), 1e-12);
-  ASSERT_TRUE(fresh.Factorize(x, 0.0));
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.num_vars());
-  model.Backward(x, Eigen::VectorXd::Zero(model.num_alm()), &g);
-  model.Project(x, &g);
   Eigen::VectorXd y_fresh;
-  fresh.Multipliers(x, g, &y_fresh);
+  double residual = 0.0, pivot_ratio = 0.0;
+  ASSERT_NO_FATAL_FAILURE(
+      FreshMultipliers(model, x, &y_fresh, &residual, &pivot_ratio));
+  EXPECT_LE(residual, 1e-12);
   EXPECT_LE((y - y_fresh).norm(), 1e-8 * (1.0 + y_fresh.norm()));
 }
 

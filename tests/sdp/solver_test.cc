@@ -753,25 +753,12 @@ TEST(Solver, ContinuingCallbacksDoNotChangeTheSolve) {
   }
 }
 
-TEST(Solver, InvalidTrustRegionOptions) {
-  // Each invalid option is named in the error.
-  const std::vector<
-      std::pair<std::string, std::function<void(Solver::Options*)>>>
-      invalid = {
-          {"preconditioner_curvature",
-           [](Solver::Options* o) { o->preconditioner_curvature = 0.0; }},
-          {"preconditioner_refresh",
-           [](Solver::Options* o) { o->preconditioner_refresh = 0; }},
-          {"preconditioner_min_cg_iterations",
-           [](Solver::Options* o) {
-             o->preconditioner_min_cg_iterations = -1;
-           }},
-          {"stall_fraction",
-           [](Solver::Options* o) { o->stall_fraction = 1.0; }},
-          {"cg_relative_tolerance",
-           [](Solver::Options* o) { o->cg_relative_tolerance = -0.1; }},
-          {"stall_window", [](Solver::Options* o) { o->stall_window = -1; }},
-      };
+using OptionEdits =
+    std::vector<std::pair<std::string, std::function<void(Solver::Options*)>>>;
+
+// Each edit makes the default options invalid, with the option's name in
+// the error.
+void ExpectEachInvalid(const OptionEdits& invalid) {
   std::string error;
   for (const auto& [name, make_invalid] : invalid) {
     Solver::Options options;
@@ -779,6 +766,23 @@ TEST(Solver, InvalidTrustRegionOptions) {
     EXPECT_FALSE(options.IsValid(&error)) << name;
     EXPECT_NE(error.find(name), std::string::npos) << error;
   }
+}
+
+TEST(Solver, InvalidTrustRegionOptions) {
+  // Each invalid option is named in the error.
+  ExpectEachInvalid({
+      {"preconditioner_curvature",
+       [](Solver::Options* o) { o->preconditioner_curvature = 0.0; }},
+      {"preconditioner_refresh",
+       [](Solver::Options* o) { o->preconditioner_refresh = 0; }},
+      {"preconditioner_min_cg_iterations",
+       [](Solver::Options* o) { o->preconditioner_min_cg_iterations = -1; }},
+      {"stall_fraction", [](Solver::Options* o) { o->stall_fraction = 1.0; }},
+      {"cg_relative_tolerance",
+       [](Solver::Options* o) { o->cg_relative_tolerance = -0.1; }},
+      {"stall_window", [](Solver::Options* o) { o->stall_window = -1; }},
+  });
+  std::string error;
   EXPECT_TRUE(Solver::Options().IsValid(&error));
 }
 
@@ -787,30 +791,20 @@ TEST(Solver, NonFiniteOptionsAreInvalid) {
   // any point as converged: each is rejected, naming the option.
   const double nan = std::nan("");
   const double inf = std::numeric_limits<double>::infinity();
-  const std::vector<
-      std::pair<std::string, std::function<void(Solver::Options*)>>>
-      invalid = {
-          {"feasibility_tolerance",
-           [=](Solver::Options* o) { o->feasibility_tolerance = inf; }},
-          {"gap_tolerance",
-           [=](Solver::Options* o) { o->gap_tolerance = nan; }},
-          {"certificate_tolerance",
-           [=](Solver::Options* o) { o->certificate_tolerance = inf; }},
-          {"gradient_tolerance",
-           [=](Solver::Options* o) { o->gradient_tolerance = nan; }},
-          {"initial_penalty",
-           [=](Solver::Options* o) { o->initial_penalty = nan; }},
-          {"initial_penalty",
-           [=](Solver::Options* o) { o->initial_penalty = inf; }},
-          {"max_penalty", [=](Solver::Options* o) { o->max_penalty = inf; }},
-      };
-  std::string error;
-  for (const auto& [name, make_invalid] : invalid) {
-    Solver::Options options;
-    make_invalid(&options);
-    EXPECT_FALSE(options.IsValid(&error)) << name;
-    EXPECT_NE(error.find(name), std::string::npos) << error;
-  }
+  ExpectEachInvalid({
+      {"feasibility_tolerance",
+       [=](Solver::Options* o) { o->feasibility_tolerance = inf; }},
+      {"gap_tolerance", [=](Solver::Options* o) { o->gap_tolerance = nan; }},
+      {"certificate_tolerance",
+       [=](Solver::Options* o) { o->certificate_tolerance = inf; }},
+      {"gradient_tolerance",
+       [=](Solver::Options* o) { o->gradient_tolerance = nan; }},
+      {"initial_penalty",
+       [=](Solver::Options* o) { o->initial_penalty = nan; }},
+      {"initial_penalty",
+       [=](Solver::Options* o) { o->initial_penalty = inf; }},
+      {"max_penalty", [=](Solver::Options* o) { o->max_penalty = inf; }},
+  });
 }
 
 TEST(Solver, InvalidCallbackOptions) {
