@@ -45,28 +45,15 @@
 #include "sdp/csdp.h"
 #include "sdp/sdpa_io.h"
 #include "sdp/solver.h"
+#include "tools/sdp_solver_flags.h"
 
 DEFINE_string(dir, CERES_IK_SHARED_SDPLIB, "Folder with .dat-s files.");
 DEFINE_string(instances, "", "Comma-separated names (default: all in --dir).");
 DEFINE_int32(repeats, 5, "Runs per instance and solver; medians are printed.");
 DEFINE_string(csdp, "csdp", "csdp executable (empty: skip csdp).");
-DEFINE_double(max_time_seconds, 60.0, "sdp/ time limit per solve.");
 DEFINE_string(files, "",
               "Comma-separated glob patterns of .dat-s files (quote them); "
               "replaces --dir/--instances and prints per-setting medians.");
-DEFINE_string(inner_solver, "automatic", "automatic, trust_region or lbfgs.");
-DEFINE_string(constraint_method, "automatic",
-              "automatic, augmented_lagrangian or manifold.");
-DEFINE_int32(initial_rank, 0, "Initial rank (0 = automatic).");
-DEFINE_double(boundary_multiplier, -1.0,
-              "Solver::Options::boundary_multiplier (< 0: the default).");
-DEFINE_double(initial_penalty, 0.0,
-              "Solver::Options::initial_penalty (0: automatic).");
-DEFINE_double(penalty_growth, 4.0, "Solver::Options::penalty_growth.");
-DEFINE_double(gap_tolerance, 1e-8,
-              "Solver::Options::gap_tolerance (sdplib_test uses 1e-5 on "
-              "hinf*).");
-
 namespace {
 
 namespace sdp = ceres_ik::sdp;
@@ -113,26 +100,9 @@ std::vector<std::string> ListInstances() {
   return names;
 }
 
-sdp::Solver::Options BenchOptions() {
-  sdp::Solver::Options options;
-  options.max_time_seconds = FLAGS_max_time_seconds;
-  options.initial_rank = FLAGS_initial_rank;
-  options.initial_penalty = FLAGS_initial_penalty;
-  options.penalty_growth = FLAGS_penalty_growth;
-  options.gap_tolerance = FLAGS_gap_tolerance;
-  // -1 (any value < 0) keeps the solver's default; NaN is not a choice.
-  if (!(FLAGS_boundary_multiplier < 0.0))
-    options.boundary_multiplier = FLAGS_boundary_multiplier;
-  if (FLAGS_inner_solver == "trust_region") {
-    options.inner_solver = sdp::InnerSolverType::kTrustRegion;
-  } else if (FLAGS_inner_solver == "lbfgs") {
-    options.inner_solver = sdp::InnerSolverType::kLbfgs;
-  }
-  if (FLAGS_constraint_method == "augmented_lagrangian") {
-    options.constraint_method = sdp::ConstraintMethod::kAugmentedLagrangian;
-  } else if (FLAGS_constraint_method == "manifold") {
-    options.constraint_method = sdp::ConstraintMethod::kManifold;
-  }
+// The solver options of every solve: the flags, validated once in main.
+sdp::Solver::Options& BenchOptions() {
+  static sdp::Solver::Options options;
   return options;
 }
 
@@ -290,6 +260,13 @@ int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
+  {
+    std::string error;
+    if (!ceres_ik::ApplySdpSolverFlags(&BenchOptions(), &error)) {
+      std::cerr << "error: " << error << "\n";
+      return 1;
+    }
+  }
   if (!FLAGS_files.empty()) return RunFiles();
   const std::vector<std::string> names = ListInstances();
   if (names.empty()) {

@@ -1,0 +1,65 @@
+# ctest checks of sdp_tool and sdp_bench (issue 3, item 5): a file solves
+# and prints `objective:` equal to csdp's value; a malformed file and a bad
+# flag exit non-zero with a message naming the line or the flag.
+#
+# Run as `cmake -DTOOL=... -DARGS=a|b -DEXPECT=ok|fail -DREGEX=r -P
+# sdp_tool_tests.cmake` it is the checker of one test (ARGS separated by '|').
+
+if(CMAKE_SCRIPT_MODE_FILE)
+  string(REPLACE "|" ";" args "${ARGS}")
+  execute_process(COMMAND ${TOOL} ${args} RESULT_VARIABLE rc
+                  OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(EXPECT STREQUAL "ok" AND NOT rc EQUAL 0)
+    message(FATAL_ERROR "expected exit 0, got ${rc}:\n${out}${err}")
+  endif()
+  if(EXPECT STREQUAL "fail")
+    if(NOT rc MATCHES "^[0-9]+$" OR rc EQUAL 0)
+      message(FATAL_ERROR "expected a non-zero exit, got '${rc}'")
+    endif()
+  endif()
+  if(NOT "${out}${err}" MATCHES "${REGEX}")
+    message(FATAL_ERROR "output does not match '${REGEX}':\n${out}${err}")
+  endif()
+  return()
+endif()
+
+if(NOT TARGET sdp_tool OR NOT TARGET sdp_bench)
+  return()
+endif()
+
+set(_dir ${CMAKE_CURRENT_BINARY_DIR}/sdp_tool_cli)
+file(MAKE_DIRECTORY ${_dir})
+# max tr(X) s.t. tr(X) = 1, X 2 x 2 PSD: optimum 1 (csdp prints 1.0000000e+00).
+file(WRITE ${_dir}/trace.dat-s
+  "1\n1\n2\n1.0\n0 1 1 1 1.0\n0 1 2 2 1.0\n1 1 1 1 1.0\n1 1 2 2 1.0\n")
+# Line 5 has a column index that is not a number.
+file(WRITE ${_dir}/bad_line5.dat-s "1\n1\n2\n1.0\n0 1 1 x 1.0\n")
+
+# sdp_tool_test(NAME TOOL t EXPECT ok|fail ARGS a|b REGEX r)
+function(sdp_tool_test name)
+  cmake_parse_arguments(T "" "TOOL;EXPECT;ARGS;REGEX" "" ${ARGN})
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:${T_TOOL}> "-DARGS=${T_ARGS}"
+            -DEXPECT=${T_EXPECT} "-DREGEX=${T_REGEX}"
+            -P ${CMAKE_CURRENT_FUNCTION_LIST_FILE})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 60)
+endfunction()
+
+sdp_tool_test(sdp_tool.SolvesAFile TOOL sdp_tool EXPECT ok
+  ARGS "${_dir}/trace.dat-s"
+  REGEX "objective: 1\n.*termination: CONVERGENCE")
+sdp_tool_test(sdp_tool.MalformedFileNamesTheLine TOOL sdp_tool EXPECT fail
+  ARGS "${_dir}/bad_line5.dat-s" REGEX "bad_line5.dat-s:5: ")
+sdp_tool_test(sdp_tool.BadInnerSolver TOOL sdp_tool EXPECT fail
+  ARGS "${_dir}/trace.dat-s|--inner_solver=newton"
+  REGEX "--inner_solver must be automatic, trust_region or lbfgs")
+sdp_tool_test(sdp_tool.NanGapTolerance TOOL sdp_tool EXPECT fail
+  ARGS "${_dir}/trace.dat-s|--gap_tolerance=nan"
+  REGEX "gap_tolerance must be finite and > 0")
+# sdp_bench used to run such options as INVALID_PROBLEM rows and exit 0.
+sdp_tool_test(sdp_bench.BadConstraintMethod TOOL sdp_bench EXPECT fail
+  ARGS "--files=${_dir}/trace.dat-s|--csdp=|--constraint_method=dual"
+  REGEX "--constraint_method must be automatic")
+sdp_tool_test(sdp_bench.NanGapTolerance TOOL sdp_bench EXPECT fail
+  ARGS "--files=${_dir}/trace.dat-s|--csdp=|--gap_tolerance=nan"
+  REGEX "gap_tolerance must be finite and > 0")
