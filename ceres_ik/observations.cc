@@ -30,9 +30,14 @@ bool ValidateObservations(const Skeleton& skeleton,
     if (!o.position.allFinite()) {
       return fail(label + " (joint '" + name + "'): position is not finite");
     }
-    if (!std::isfinite(o.weight) || o.weight <= 0.0) {
+    if (o.position.cwiseAbs().maxCoeff() > kMaxObservedCoordinateMm) {
       return fail(label + " (joint '" + name +
-                  "'): weight must be finite and > 0");
+                  "'): position is out of range (|coordinate| <= 1e9 mm)");
+    }
+    if (!std::isfinite(o.weight) || o.weight <= 0.0 ||
+        o.weight > kMaxObservationWeight) {
+      return fail(label + " (joint '" + name +
+                  "'): weight must be finite, > 0 and <= 1e9");
     }
     if (seen[o.joint]) {
       return fail(label + ": joint '" + name + "' is observed twice");

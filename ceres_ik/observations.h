@@ -33,8 +33,16 @@ struct Observations {
   }
 };
 
-// Checks joint indices, finiteness, weights > 0, no duplicate joint, at least
-// one observation. The message names the offending joint.
+// Largest coordinate (mm) and weight an observation may have: 1000 km and a
+// weight ratio of 1e9 are beyond any capture, and keep every squared
+// distance and sum of them far from overflow (f stays finite, so a
+// certificate is never "inf <= inf").
+constexpr double kMaxObservedCoordinateMm = 1e9;
+constexpr double kMaxObservationWeight = 1e9;
+
+// Checks joint indices, finiteness and range (kMaxObservedCoordinateMm),
+// weights in (0, kMaxObservationWeight], no duplicate joint, at least one
+// observation. The message names the offending joint.
 bool ValidateObservations(const Skeleton& skeleton,
                           const Observations& observations, std::string* error);
 

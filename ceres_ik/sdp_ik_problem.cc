@@ -556,7 +556,10 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     summary->gap_tolerance_mm2 =
         options_.gap_tolerance_relative * (scale2 + summary->objective_f_mm2);
     summary->gap_mm2 = summary->objective_f_mm2 - summary->lower_bound_mm2;
+    // A certificate needs finite numbers: inf <= inf is no proof.
     summary->certified = summary->max_limit_violation_rad == 0.0 &&
+                         std::isfinite(summary->objective_f_mm2) &&
+                         std::isfinite(summary->lower_bound_mm2) &&
                          summary->gap_mm2 <= summary->gap_tolerance_mm2;
   };
   certify();

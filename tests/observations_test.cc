@@ -86,6 +86,10 @@ TEST(ValidateObservations, Rules) {
       {{Observe(1, {0, 0, 0}, -1.0)}, {"joint 'a'", "weight"}},
       {{Observe(1, {0, 0, 0}, kNaN)}, {"joint 'a'", "weight"}},
       {{Observe(1, {0, 0, 0}, kInf)}, {"joint 'a'", "weight"}},
+      {{Observe(1, {0, 0, 0}, 2e9)}, {"joint 'a'", "weight", "1e9"}},
+      // Squares of such coordinates overflow: f = inf, "certified" inf <= inf
+      // (ik_tool reported a certified optimum at cost inf before the check).
+      {{Observe(2, {0, -1e200, 0})}, {"joint 'b'", "position", "out of range"}},
       {{Observe(2, {0, 0, 0}), Observe(0, {0, 0, 0}), Observe(2, {1, 1, 1})},
        {"observation #2", "joint 'b'", "twice"}},
   };

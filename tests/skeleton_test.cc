@@ -108,6 +108,12 @@ TEST(SkeletonValidation, NonFiniteOffset) {
   }
 }
 
+TEST(SkeletonValidation, OffsetOutOfRange) {
+  std::vector<JointSpec> joints = ValidArm();
+  joints[2].offset.x() = -1e12;
+  ExpectRejected(joints, {"joint 'elbow'", "'offset'", "out of range"});
+}
+
 TEST(SkeletonValidation, NonFiniteRestRotation) {
   std::vector<JointSpec> joints = ValidArm();
   joints[2].rest_rotation = Eigen::Quaterniond(kNaN, 0, 0, 0);

@@ -46,10 +46,17 @@ bool ReadFrame(const Json& joints, const std::string& path,
       return false;
     }
     o.position *= mm_per_unit;
+    // The range ValidateObservations accepts (observations.h), checked here
+    // so that the message names the file and the field.
+    if (!o.position.allFinite() ||
+        o.position.cwiseAbs().maxCoeff() > kMaxObservedCoordinateMm) {
+      return reader->Fail(item + "/position",
+                          "position is out of range (|coordinate| <= 1e9 mm)");
+    }
     if (value.contains("weight")) {
       if (!reader->GetNumber(value, item, "weight", &o.weight)) return false;
-      if (!(o.weight > 0.0)) {
-        return reader->Fail(item + "/weight", "weight must be > 0");
+      if (!(o.weight > 0.0) || o.weight > kMaxObservationWeight) {
+        return reader->Fail(item + "/weight", "weight must be > 0 and <= 1e9");
       }
     }
     observations->joints.push_back(o);
