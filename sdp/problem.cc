@@ -168,7 +168,7 @@ bool CheckTriplet(const Problem& p, const Triplet& t, const Where& where,
   if (block_ok && t.row >= 0 && t.col >= t.row &&
       t.col < p.block_size(t.block) &&
       (p.block_type(t.block) != BlockType::kDiagonal || t.row == t.col) &&
-      std::isfinite(t.value)) {
+      std::isfinite(t.value) && std::fabs(t.value) <= Problem::kMaxMagnitude) {
     return true;
   }
   std::ostringstream os;
@@ -181,8 +181,10 @@ bool CheckTriplet(const Problem& p, const Triplet& t, const Where& where,
   } else if (p.block_type(t.block) == BlockType::kDiagonal && t.row != t.col) {
     os << "off-diagonal entry (" << t.row << ", " << t.col
        << ") in diagonal block " << t.block;
-  } else {
+  } else if (!std::isfinite(t.value)) {
     os << "non-finite value";
+  } else {
+    os << "value " << t.value << " out of range (|value| <= 1e100)";
   }
   *error = os.str();
   return false;
@@ -204,6 +206,11 @@ bool Problem::Validate(std::string* error) const {
   for (int i = 0; i < num_constraints(); ++i) {
     if (!std::isfinite(rhs_[i])) {
       *error = "constraint " + std::to_string(i) + ": non-finite rhs";
+      return false;
+    }
+    if (std::fabs(rhs_[i]) > kMaxMagnitude) {
+      *error = "constraint " + std::to_string(i) +
+               ": rhs out of range (|rhs| <= 1e100)";
       return false;
     }
     for (size_t e = 0; e < constraints_[i].size(); ++e) {

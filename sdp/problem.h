@@ -142,9 +142,15 @@ class Problem {
     return identity_subblocks_;
   }
 
+  // Largest |entry| and |rhs| Validate accepts: the solver forms squared
+  // norms of the data (scaling, eq. 4), which overflow beyond ~1e154; 1e100
+  // leaves room for sums over many entries.
+  static constexpr double kMaxMagnitude = 1e100;
+
   // The Add* methods CHECK their indices (programmer errors). Validate()
-  // checks finiteness, ranges and overlap of identity sub-blocks and returns
-  // false with a message naming the field; the solver calls it.
+  // checks finiteness and magnitude (kMaxMagnitude), ranges and overlap of
+  // identity sub-blocks and returns false with a message naming the field;
+  // the solver calls it.
   bool Validate(std::string* error) const;
 
   // Removes every objective entry (C = 0); the constraints stay. With

@@ -59,7 +59,10 @@ bool ParseDouble(const std::string& s, double* v) {
   char* end = nullptr;
   errno = 0;
   *v = std::strtod(s.c_str(), &end);
-  return *end == '\0' && errno != ERANGE && std::isfinite(*v);
+  // Values the solver accepts (Problem::kMaxMagnitude), so that the error
+  // names the line.
+  return *end == '\0' && errno != ERANGE && std::isfinite(*v) &&
+         std::fabs(*v) <= Problem::kMaxMagnitude;
 }
 
 class Reader {
@@ -145,7 +148,9 @@ class Reader {
         double v = 0.0;
         if (!ParseDouble(t, &v)) {
           return Fail(line_number_,
-                      "bad value '" + t + "' in objective vector c", error);
+                      "bad value '" + t +
+                          "' in objective vector c (finite, |v| <= 1e100)",
+                      error);
         }
         problem->AddConstraint(v);
         ++nc;
@@ -171,7 +176,9 @@ class Reader {
       if (!ParseInt(tok[3], &j))
         return Fail(line_number_, "bad column index '" + tok[3] + "'", error);
       if (!ParseDouble(tok[4], &v))
-        return Fail(line_number_, "bad or non-finite value '" + tok[4] + "'",
+        return Fail(line_number_,
+                    "bad, non-finite or out-of-range (|v| > 1e100) value '" +
+                        tok[4] + "'",
                     error);
       if (matno < 0 || matno > m)
         return Fail(line_number_,

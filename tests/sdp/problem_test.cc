@@ -83,6 +83,21 @@ TEST(Problem, ValidateRejectsBadInput) {
     EXPECT_NE(error.find("non-finite rhs"), std::string::npos) << error;
   }
   {
+    // Finite but beyond Problem::kMaxMagnitude: squared norms would overflow
+    // (the solver returned NaN for a 1e300 entry before this check).
+    Problem p;
+    p.AddPsdBlock(2);
+    const int i = p.AddConstraint(1.0);
+    p.AddConstraintEntry(i, 0, 0, 0, 1e300);
+    EXPECT_FALSE(p.Validate(&error));
+    EXPECT_NE(error.find("out of range"), std::string::npos) << error;
+    Problem q;
+    q.AddPsdBlock(2);
+    q.AddConstraint(-1e200);
+    EXPECT_FALSE(q.Validate(&error));
+    EXPECT_NE(error.find("rhs out of range"), std::string::npos) << error;
+  }
+  {
     Problem p;
     p.AddPsdBlock(5);
     p.AddIdentitySubblock(0, 0, 3);

@@ -111,7 +111,10 @@ TEST(ReadSdpa, MalformedFilesGiveLineNumbers) {
       {"1\n1\n2\n1\n1 2 1 1 1\n", "bad:5: block number 2 out of range"},
       {"1\n1\n2\n1\n1 1 3 1 1\n", "bad:5: index (3, 1) outside block 1"},
       {"1\n1\n-2\n1\n1 1 1 2 1\n", "bad:5: off-diagonal entry (1, 2)"},
-      {"1\n1\n2\n1\n1 1 1 1 nan\n", "bad:5: bad or non-finite value"},
+      {"1\n1\n2\n1\n1 1 1 1 nan\n", "bad:5: bad, non-finite or out-of-range"},
+      // Squared norms of such data overflow (the solver returned NaN).
+      {"1\n1\n2\n1\n1 1 1 1 1e300\n", "bad:5: bad, non-finite or out-of-range"},
+      {"1\n1\n2\n1e200\n", "bad:4: bad value '1e200' in objective vector c"},
       {"1\n1\n2\n1\n1 1 1 2 1\n1 1 2 1 1\n",
        "bad:6: duplicate entry (matno 1, block 1, 1, 2), first given on line "
        "5"},
