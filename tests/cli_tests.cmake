@@ -86,6 +86,15 @@ file(WRITE ${_cli_dir}/unknown_joint_observations.json
   "{\"joints\": [{\"name\": \"wrist\", \"position\": [0, 0, 0]},\n"
   "            {\"name\": \"elbow\", \"position\": [1, 2, 3]}]}\n")
 
+# A two-frame BVH whose second frame puts the root at 1e300 mm.
+file(WRITE ${_cli_dir}/far_frame.bvh
+  "HIERARCHY\nROOT hips\n{\n  OFFSET 0 0 0\n"
+  "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+  "  JOINT knee\n  {\n    OFFSET 0 -40 0\n    CHANNELS 1 Xrotation\n"
+  "    End Site\n    {\n      OFFSET 0 -40 0\n    }\n  }\n}\n"
+  "MOTION\nFrames: 2\nFrame Time: 0.033333\n0 0 0 0 0 0 10\n"
+  "1e300 0 0 0 0 0 20\n")
+
 set(_hand ${PROJECT_SOURCE_DIR}/data/hand.json)
 set(_body ${PROJECT_SOURCE_DIR}/data/body.json)
 
@@ -162,6 +171,10 @@ ceres_ik_cli_test(NanBvhUnit EXPECT fail
 ceres_ik_cli_test(NanCalibrationPrior EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--calibration_prior=nan"
   STDERR_REGEX "--calibration_prior must be finite and >= 0")
+# The out-of-range frame fails by name; the run exits non-zero.
+ceres_ik_cli_test(MotionFrameOutOfRange EXPECT fail
+  ARGS "--motion=${_cli_dir}/far_frame.bvh|--observe=all|--noprogress"
+  STDERR_REGEX "1 frame.s. failed")
 ceres_ik_cli_test(UnwritableOutput EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=1|--output=${_cli_dir}/no_such_dir/out.json"
   STDERR_REGEX "out.json: cannot write")

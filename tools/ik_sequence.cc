@@ -411,12 +411,23 @@ int RunSequenceMode() {
   std::vector<Pose> solved;
   for (const SequenceSolver::FrameReport& f : frames) solved.push_back(f.pose);
   if (!recorded.empty()) {
-    const JointErrorReport errors =
-        CompareJointPositions(skeleton, solved, recorded);
-    std::printf(
-        "ik_tool: recovered joints vs recorded: mean %.4g mm, max %.4g mm "
-        "(per-frame mean: median %.4g mm)\n",
-        errors.mean_mm, errors.max_mm, errors.median_frame_mean_mm);
+    // Failed frames have no fitted pose to compare (their recorded pose may
+    // be the reason they failed, e.g. a root at 1e300 mm).
+    std::vector<Pose> fitted, truth;
+    for (const SequenceSolver::FrameReport& f : frames) {
+      if (f.status == FrameStatus::kFailure) continue;
+      fitted.push_back(f.pose);
+      truth.push_back(recorded[f.frame]);
+    }
+    if (!fitted.empty()) {
+      const JointErrorReport errors =
+          CompareJointPositions(skeleton, fitted, truth);
+      std::printf(
+          "ik_tool: recovered joints vs recorded: mean %.4g mm, max %.4g mm "
+          "(per-frame mean: median %.4g mm)%s\n",
+          errors.mean_mm, errors.max_mm, errors.median_frame_mean_mm,
+          fitted.size() < frames.size() ? ", failed frames left out" : "");
+    }
   }
 
   // Bone calibration: the outputs below then describe the calibrated fit.
