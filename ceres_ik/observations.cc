@@ -30,12 +30,11 @@ bool ValidateObservations(const Skeleton& skeleton,
     if (!o.position.allFinite()) {
       return fail(label + " (joint '" + name + "'): position is not finite");
     }
-    if (o.position.cwiseAbs().maxCoeff() > kMaxObservedCoordinateMm) {
+    if (!ObservedPositionInRange(o.position)) {
       return fail(label + " (joint '" + name +
                   "'): position is out of range (|coordinate| <= 1e9 mm)");
     }
-    if (!std::isfinite(o.weight) || o.weight <= 0.0 ||
-        o.weight > kMaxObservationWeight) {
+    if (!ObservationWeightInRange(o.weight)) {
       return fail(label + " (joint '" + name +
                   "'): weight must be finite, > 0 and <= 1e9");
     }

@@ -40,6 +40,16 @@ struct Observations {
 constexpr double kMaxObservedCoordinateMm = 1e9;
 constexpr double kMaxObservationWeight = 1e9;
 
+// The two range rules above, for ValidateObservations and the readers (which
+// name the file and field).
+inline bool ObservedPositionInRange(const Eigen::Vector3d& position) {
+  return position.allFinite() &&
+         position.cwiseAbs().maxCoeff() <= kMaxObservedCoordinateMm;
+}
+inline bool ObservationWeightInRange(double weight) {
+  return weight > 0.0 && weight <= kMaxObservationWeight;  // false for NaN
+}
+
 // Checks joint indices, finiteness and range (kMaxObservedCoordinateMm),
 // weights in (0, kMaxObservationWeight], no duplicate joint, at least one
 // observation. The message names the offending joint.

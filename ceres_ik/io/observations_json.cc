@@ -48,14 +48,13 @@ bool ReadFrame(const Json& joints, const std::string& path,
     o.position *= mm_per_unit;
     // The range ValidateObservations accepts (observations.h), checked here
     // so that the message names the file and the field.
-    if (!o.position.allFinite() ||
-        o.position.cwiseAbs().maxCoeff() > kMaxObservedCoordinateMm) {
+    if (!ObservedPositionInRange(o.position)) {
       return reader->Fail(item + "/position",
                           "position is out of range (|coordinate| <= 1e9 mm)");
     }
     if (value.contains("weight")) {
       if (!reader->GetNumber(value, item, "weight", &o.weight)) return false;
-      if (!(o.weight > 0.0) || o.weight > kMaxObservationWeight) {
+      if (!ObservationWeightInRange(o.weight)) {
         return reader->Fail(item + "/weight", "weight must be > 0 and <= 1e9");
       }
     }
