@@ -894,22 +894,30 @@ bool SolveRun::EarlySaddle(int outer, bool kkt_converged,
   if (kkt_converged || trivially_certified || model_.num_alm() == 0 ||
       outer < kEarlyEscapeMinOuter || !(infeas_ <= kEarlyEscapeInfeasibility))
     return false;
-  const Clock::time_point tc = Clock::now();
-  Certificate ce = Certify(y_);
-  certificate_time_ += Seconds(tc, Clock::now());
   // Only blocks with a full-rank factor that can take a new column count:
   // a negative lambda_min(S_k) at a rank-deficient Y_k is no reason to
   // climb (RankDeficient), and in a PSD block at full rank it is no saddle
   // of an unconverged ALM iterate (hinf1, hinf2: every block at full rank,
   // multipliers still growing with the unattained dual, lambda_min -1e-3
   // at infeasibility 1e-7; each early exit reset the penalty and used up an
-  // in-place escape).
-  double le = std::numeric_limits<double>::infinity();
+  // in-place escape). Where no block qualifies the certificate is not
+  // computed at all (theta1 / theta2: a rank-deficient factor at every
+  // outer iteration, a dense eigen-decomposition each time for nothing).
+  std::vector<int> candidates;
   for (int k = 0; k < num_blocks_; ++k) {
     const Block& b = model_.block(k);
-    if (!RankDeficient(k) && (b.diagonal || b.rank < MaxRank(k)))
-      le = std::min(le, ce.lambda_min[k]);
+    if ((b.diagonal || b.rank < MaxRank(k)) && !RankDeficient(k))
+      candidates.push_back(k);
   }
+  if (candidates.empty()) {
+    early_hits_ = 0;
+    return false;
+  }
+  const Clock::time_point tc = Clock::now();
+  Certificate ce = Certify(y_);
+  certificate_time_ += Seconds(tc, Clock::now());
+  double le = std::numeric_limits<double>::infinity();
+  for (int k : candidates) le = std::min(le, ce.lambda_min[k]);
   early_hits_ = le < -kEarlyEscapeFactor * cert_tol_ / model_.c_scale()
                     ? early_hits_ + 1
                     : 0;
