@@ -33,11 +33,10 @@ struct Observations {
   }
 };
 
-// Largest coordinate (mm) and weight an observation may have: 1000 km and a
-// weight ratio of 1e9 are beyond any capture, and keep every squared
-// distance and sum of them far from overflow (f stays finite, so a
-// certificate is never "inf <= inf").
-constexpr double kMaxObservedCoordinateMm = 1e9;
+// Largest coordinate (mm) and weight an observation may have: the skeleton's
+// kMaxLengthMm, and a weight ratio of 1e9, beyond any capture; both keep f
+// finite, so a certificate is never "inf <= inf".
+constexpr double kMaxObservedCoordinateMm = kMaxLengthMm;
 constexpr double kMaxObservationWeight = 1e9;
 
 // The two range rules above, for ValidateObservations and the readers (which

@@ -40,9 +40,7 @@ bool ValidateJoint(const JointSpec& joint, int index, bool is_root,
   if (!AllFinite(joint.offset)) {
     return SetError(error, label + ": field 'offset' is not finite");
   }
-  // 1000 km: beyond any skeleton or robot, and far from overflow in the
-  // squared distances of the fit.
-  if (joint.offset.cwiseAbs().maxCoeff() > 1e9) {
+  if (joint.offset.cwiseAbs().maxCoeff() > kMaxLengthMm) {
     return SetError(error,
                     label + ": field 'offset' is out of range (|x| <= 1e9 mm)");
   }

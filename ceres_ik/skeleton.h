@@ -38,6 +38,11 @@
 
 namespace ceres_ik {
 
+// Largest |coordinate| (mm) of a bone offset or an observed position: 1000 km
+// is beyond any skeleton, robot or capture volume, and keeps every squared
+// distance of a fit (and sums of them) far from overflow.
+constexpr double kMaxLengthMm = 1e9;
+
 // One rotational DOF of a joint. Angles in radians.
 struct DofSpec {
   std::string name;  // e.g. "flexion"; may be empty.
@@ -51,7 +56,8 @@ struct DofSpec {
 struct JointSpec {
   std::string name;
   std::string parent;  // Empty for the root.
-  // Bone vector v_j: this joint's position in the parent's frame (mm).
+  // Bone vector v_j: this joint's position in the parent's frame (mm),
+  // |coordinates| <= kMaxLengthMm.
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   // parent_R_rest: this joint's frame in the parent's frame at zero angles.
   Eigen::Quaterniond rest_rotation = Eigen::Quaterniond::Identity();
