@@ -8,11 +8,13 @@
 //      Newton-KKT polish, early saddle check, certificate
 //   -> at a saddle: raise the ranks and step along the most negative
 //      eigenvector of S (EscapeSaddle), next level
+//   -> where feasibility is out of reach: a Farkas certificate of primal
+//      infeasibility (ProvedInfeasible)
 //   -> final certificate and bound, Summary and Solution in user units.
 //
 // The pieces live in sdp/internal/: model (compiled problem, scaling),
 // manifold, augmented_lagrangian, inner solvers (lbfgs, trust_region),
-// gradient_polish, kkt_newton, certificate.
+// gradient_polish, kkt_newton, certificate, infeasibility.
 #include "sdp/solver.h"
 
 #include <Eigen/Eigenvalues>
@@ -21,7 +23,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,6 +36,7 @@
 #include "sdp/internal/dual_correction.h"
 #include "sdp/internal/format.h"
 #include "sdp/internal/gradient_polish.h"
+#include "sdp/internal/infeasibility.h"
 #include "sdp/internal/inner_solver.h"
 #include "sdp/internal/kkt_newton.h"
 #include "sdp/internal/lbfgs.h"
@@ -116,6 +121,9 @@ constexpr double kPolishFactor = 10.0;
 // from the manifold (SolveRun::ManifoldIteration).
 constexpr double kFallbackPenalty = 1000.0;
 constexpr int kMaxFailedPolishes = 2;
+// A Farkas bound must exceed this times (1 + ||b||), scaled units, and the
+// feasibility tolerance, to prove infeasibility (ProvedInfeasible).
+constexpr double kFarkasMargin = 1e-8;
 
 // Initial rank of a block whose rows are all in identity groups of size
 // >= 2 (a Stiefel product, e.g. rotation synchronisation, SE-Sync): p + 2
@@ -213,6 +221,11 @@ class SolveRun {
   Step CheckCertificate(double tol, bool inner_converged, bool kkt_converged,
                         const Eigen::VectorXd& y_alt);
   void RecordLevel(Solver::LevelSummary* level, Clock::time_point level_start);
+  // Farkas test (Sec. 4.1) at the current iterate along -r and y: true, with
+  // termination kPrimalInfeasible, when it proves the constraints empty.
+  bool ProvedInfeasible();
+  std::unique_ptr<internal::InfeasibilityTest> infeasibility_test_;
+  double farkas_bound_ = -std::numeric_limits<double>::infinity();
 
   // Eq. (7): raises the rank of every block whose certificate fails and
   // steps along its most negative eigenvector; false when no block can
@@ -368,6 +381,7 @@ void SolveRun::Run() {
       break;
     }
   }
+  if (termination_ == TerminationType::kNoConvergence) ProvedInfeasible();
   FinalCertificate();
   FillSummary();
   FillSolution();
@@ -689,6 +703,12 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
         CheckCertificate(tol, inner_converged, kkt_converged, y_alt);
     if (step != Step::kContinue) return step;
   }
+  // At the largest penalty an infeasibility that no longer falls is either
+  // an ill-posed feasible problem or an empty feasible set: test the latter.
+  if (sigma_ >= options_.max_penalty && infeas_ > 0.5 * *prev_infeas &&
+      ProvedInfeasible()) {
+    return Step::kStop;
+  }
   if (infeas_ > 0.25 * *prev_infeas)
     sigma_ = std::min(options_.max_penalty, sigma_ * options_.penalty_growth);
   *prev_infeas = infeas_;
@@ -881,6 +901,38 @@ bool SolveRun::PolishCertificate(double lmin_tol) {
   x_.swap(xr);  // keep the ALM iterate
   UpdatePrimal();
   return false;
+}
+
+// A Farkas certificate is a rigorous bound above 0 on min <0, X> over the
+// constraints; the margin keeps round-off of the eigenvalues (and a point
+// infeasible by less than the tolerance) from counting as a proof.
+bool SolveRun::ProvedInfeasible() {
+  if (!(infeas_ > options_.feasibility_tolerance) || model_.num_alm() == 0)
+    return false;
+  if (infeasibility_test_ == nullptr) {
+    infeasibility_test_ = std::make_unique<internal::InfeasibilityTest>(
+        problem_, options_.boundary_multiplier > 0.0);
+  }
+  const Clock::time_point tc = Clock::now();
+  const internal::FarkasCertificate fc =
+      infeasibility_test_->Test(model_, x_, {-residual_, y_}, eig_options_);
+  certificate_time_ += Seconds(tc, Clock::now());
+  farkas_bound_ = std::max(farkas_bound_, fc.bound);
+  const double margin =
+      std::max(options_.feasibility_tolerance, kFarkasMargin) *
+      (1.0 + model_.b().norm());
+  if (options_.verbosity >= 2)
+    LOG(INFO) << "  Farkas test: bound " << fc.bound << " (needs > " << margin
+              << "), lambda_min " << fc.min_eigenvalue;
+  if (!(fc.bound > margin)) return false;
+  termination_ = TerminationType::kPrimalInfeasible;
+  std::ostringstream os;
+  os << "primal infeasible: a Farkas certificate bounds min <0, X> over the "
+        "constraints by "
+     << fc.bound << " > 0";
+  message_ = os.str();
+  done_ = true;
+  return true;
 }
 
 // A rank too small for the SDP optimum shows as a clearly negative
@@ -1211,6 +1263,7 @@ void SolveRun::FillSummary() {
   summary_->min_eigenvalues.clear();
   for (double l : cert_.lambda_min) summary_->min_eigenvalues.push_back(l * cs);
   summary_->trace_bound = cert_.trace_bound;
+  summary_->farkas_bound = farkas_bound_;
   summary_->final_ranks.clear();
   for (const Block& b : model_.blocks())
     summary_->final_ranks.push_back(b.rank);

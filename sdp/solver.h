@@ -45,6 +45,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -97,6 +98,9 @@ enum class TerminationType {
   kInvalidProblem,    // Problem::Validate or Options::IsValid failed
   kUserSuccess,       // an IterationCallback returned kTerminateSuccessfully
   kUserFailure,       // an IterationCallback returned kAbort
+  // The constraints have no feasible point, proven by a Farkas certificate
+  // (Summary::farkas_bound > 0; docs/sdp_solver.md Sec. 4.1).
+  kPrimalInfeasible,
 };
 const char* TerminationTypeToString(TerminationType type);
 bool StringToTerminationType(const std::string& s, TerminationType* type);
@@ -260,6 +264,11 @@ class Solver {
     // (infinity when none).
     std::vector<double> min_eigenvalues;
     double trace_bound = 0.0;
+    // Where the solve ended infeasible: the rigorous lower bound on
+    // min <0, X> over the constraints at the best unit-norm Farkas direction
+    // y (scaled constraint units); > 0 (kPrimalInfeasible) proves there is
+    // no feasible X. -inf where no test ran or it gave no bound.
+    double farkas_bound = -std::numeric_limits<double>::infinity();
     std::vector<int> final_ranks;
     std::vector<LevelSummary> levels;
     int outer_iterations = 0;

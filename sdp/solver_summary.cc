@@ -1,4 +1,5 @@
 // Solver::Summary reports and the enum <-> string conversions of solver.h.
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <string>
@@ -25,6 +26,8 @@ const char* TerminationTypeToString(TerminationType type) {
       return "USER_SUCCESS";
     case TerminationType::kUserFailure:
       return "USER_FAILURE";
+    case TerminationType::kPrimalInfeasible:
+      return "PRIMAL_INFEASIBLE";
   }
   return "UNKNOWN";
 }
@@ -57,7 +60,8 @@ bool StringToTerminationType(const std::string& s, TerminationType* type) {
   for (TerminationType t :
        {TerminationType::kConvergence, TerminationType::kNoConvergence,
         TerminationType::kNumericalFailure, TerminationType::kInvalidProblem,
-        TerminationType::kUserSuccess, TerminationType::kUserFailure}) {
+        TerminationType::kUserSuccess, TerminationType::kUserFailure,
+        TerminationType::kPrimalInfeasible}) {
     if (s == TerminationTypeToString(t)) {
       *type = t;
       return true;
@@ -99,6 +103,9 @@ std::string Solver::Summary::FullReport() const {
   os << "  dual bound            " << dual_bound << "\n";
   os << "  relative gap          " << relative_gap << "\n";
   os << "  primal infeasibility  " << primal_infeasibility << "\n";
+  if (std::isfinite(farkas_bound))
+    os << "  Farkas bound          " << farkas_bound
+       << (farkas_bound > 0.0 ? " (> 0: no feasible X)" : "") << "\n";
   os << "  trace bound           " << trace_bound << "\n";
   os << "  lambda_min(S_k)      ";
   for (double l : min_eigenvalues) os << " " << l;

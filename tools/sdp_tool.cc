@@ -89,6 +89,8 @@ int main(int argc, char** argv) {
   for (int r : summary.final_ranks) std::cout << " " << r;
   std::cout << "\ntermination: "
             << sdp::TerminationTypeToString(summary.termination_type) << "\n";
+  if (summary.termination_type == sdp::TerminationType::kPrimalInfeasible)
+    std::cout << "farkas_bound: " << summary.farkas_bound << "\n";
   std::cout << "time_ms: " << std::setprecision(6)
             << summary.total_time_seconds * 1e3 << "\n";
   if (FLAGS_full_report) std::cout << summary.FullReport();
@@ -97,5 +99,13 @@ int main(int argc, char** argv) {
     std::cerr << "error: cannot write " << FLAGS_write_solution << "\n";
     return 1;
   }
-  return summary.termination_type == sdp::TerminationType::kConvergence ? 0 : 3;
+  // 0 solved, 3 not solved, 4 proven infeasible (1: bad input, 2: usage).
+  switch (summary.termination_type) {
+    case sdp::TerminationType::kConvergence:
+      return 0;
+    case sdp::TerminationType::kPrimalInfeasible:
+      return 4;
+    default:
+      return 3;
+  }
 }

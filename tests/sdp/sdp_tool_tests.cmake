@@ -32,6 +32,10 @@ file(MAKE_DIRECTORY ${_dir})
 # max tr(X) s.t. tr(X) = 1, X 2 x 2 PSD: optimum 1 (csdp prints 1.0000000e+00).
 file(WRITE ${_dir}/trace.dat-s
   "1\n1\n2\n1.0\n0 1 1 1 1.0\n0 1 2 2 1.0\n1 1 1 1 1.0\n1 1 2 2 1.0\n")
+# x_1 + x_2 = -1 over an LP block: primal infeasible (csdp: "primal
+# infeasible" on the same file).
+file(WRITE ${_dir}/infeasible.dat-s
+  "1\n1\n-2\n-1.0\n0 1 1 1 1.0\n0 1 2 2 1.0\n1 1 1 1 1.0\n1 1 2 2 1.0\n")
 # Line 5 has a column index that is not a number.
 file(WRITE ${_dir}/bad_line5.dat-s "1\n1\n2\n1.0\n0 1 1 x 1.0\n")
 
@@ -48,6 +52,18 @@ endfunction()
 sdp_tool_test(sdp_tool.SolvesAFile TOOL sdp_tool EXPECT ok
   ARGS "${_dir}/trace.dat-s"
   REGEX "objective: 1\n.*termination: CONVERGENCE")
+# Exit 4 with the Farkas bound.
+sdp_tool_test(sdp_tool.InfeasibleFileIsProvenInfeasible TOOL sdp_tool
+  EXPECT fail ARGS "${_dir}/infeasible.dat-s"
+  REGEX "termination: PRIMAL_INFEASIBLE\nfarkas_bound: [0-9]")
+# The external solver's verdict on the same file (skipped without csdp).
+find_program(CERES_IK_CSDP csdp)
+if(CERES_IK_CSDP)
+  add_test(NAME sdp_tool.InfeasibleFileCsdpAgrees
+    COMMAND ${CMAKE_COMMAND} -DTOOL=${CERES_IK_CSDP}
+            "-DARGS=${_dir}/infeasible.dat-s" -DEXPECT=fail
+            "-DREGEX=primal infeasible" -P ${CMAKE_CURRENT_LIST_FILE})
+endif()
 sdp_tool_test(sdp_tool.MalformedFileNamesTheLine TOOL sdp_tool EXPECT fail
   ARGS "${_dir}/bad_line5.dat-s" REGEX "bad_line5.dat-s:5: ")
 sdp_tool_test(sdp_tool.BadInnerSolver TOOL sdp_tool EXPECT fail

@@ -320,7 +320,8 @@ TEST(Solver, EnumsRoundTrip) {
   for (TerminationType t :
        {TerminationType::kConvergence, TerminationType::kNoConvergence,
         TerminationType::kNumericalFailure, TerminationType::kInvalidProblem,
-        TerminationType::kUserSuccess, TerminationType::kUserFailure}) {
+        TerminationType::kUserSuccess, TerminationType::kUserFailure,
+        TerminationType::kPrimalInfeasible}) {
     TerminationType u;
     ASSERT_TRUE(StringToTerminationType(TerminationTypeToString(t), &u));
     EXPECT_EQ(t, u);
