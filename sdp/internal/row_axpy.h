@@ -79,9 +79,32 @@ constexpr std::array<DotFunction, sizeof...(I)> FixedDotTable(
 inline constexpr std::array<DotFunction, kMaxFixedRow> kFixedDot =
     FixedDotTable(std::make_integer_sequence<int, kMaxFixedRow>{});
 
+// The kernel tables in use: the ones above, or on a CPU with AVX2 the same
+// arithmetic in 4-wide registers (row_axpy_avx2.cc). Both give the same
+// bits: an axpy is elementwise (a x + y, no fused multiply-add), and the
+// 4-wide dot's lanes are exactly the two 2-wide accumulators above, summed
+// in the same order. Chosen once at start-up (SelectRowKernels); the
+// environment variable CERES_IK_SDP_KERNELS=baseline keeps the 2-wide ones
+// (for A/B measurements in one binary).
+struct RowKernels {
+  const char* name;
+  std::array<AxpyFunction, kMaxFixedRow> axpy;
+  std::array<DotFunction, kMaxFixedRow> dot;
+};
+
+inline constexpr RowKernels kBaselineRowKernels = {"baseline", kFixedAxpy,
+                                                   kFixedDot};
+
+// nullptr where the CPU (or the compiler) has no AVX2.
+const RowKernels* Avx2RowKernels();
+
+// Constant-initialised to the baseline, switched before main() when AVX2
+// is there (a solve during static initialisation still gets valid kernels).
+extern const RowKernels* active_row_kernels;
+
 // x . y over n entries (n >= 1), bit for bit as Eigen's dot (above).
 inline double RowDot(const double* x, const double* y, int n) {
-  if (n >= 1 && n <= kMaxFixedRow) return kFixedDot[n - 1](x, y);
+  if (n >= 1 && n <= kMaxFixedRow) return active_row_kernels->dot[n - 1](x, y);
   return Eigen::Map<const Eigen::VectorXd>(x, n).dot(
       Eigen::Map<const Eigen::VectorXd>(y, n));
 }
@@ -89,7 +112,7 @@ inline double RowDot(const double* x, const double* y, int n) {
 // y[i] += a x[i], i < n (x and y do not overlap).
 inline void RowAxpy(double a, const double* x, double* y, int n) {
   if (n >= 1 && n <= kMaxFixedRow) {
-    kFixedAxpy[n - 1](a, x, y);
+    active_row_kernels->axpy[n - 1](a, x, y);
     return;
   }
   Eigen::Map<Eigen::VectorXd>(y, n) +=

@@ -2,7 +2,9 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdlib>
 #include <random>
+#include <string>
 
 #include "gtest/gtest.h"
 
@@ -36,6 +38,10 @@ TEST(RowKernels, BitForBitEigen) {
             Eigen::Map<const Eigen::VectorXd>(y, n));
         if (kTwoWidePackets) {
           EXPECT_EQ(RowDot(x, y, n), eigen) << "n " << n;
+          for (const RowKernels* k : {&kBaselineRowKernels, Avx2RowKernels()}) {
+            if (k == nullptr || n > kMaxFixedRow) continue;
+            EXPECT_EQ(k->dot[n - 1](x, y), eigen) << k->name << " n " << n;
+          }
         } else {
           // Wider packets (e.g. an AVX build) sum in another order: the
           // kernels are then exact up to round-off, not bit for bit.
@@ -49,9 +55,28 @@ TEST(RowKernels, BitForBitEigen) {
         z_eigen += a * Eigen::Map<const Eigen::VectorXd>(x, n);
         RowAxpy(a, x, z.data(), n);
         EXPECT_EQ(z, z_eigen) << "n " << n;
+        for (const RowKernels* k : {&kBaselineRowKernels, Avx2RowKernels()}) {
+          if (k == nullptr || n > kMaxFixedRow) continue;
+          Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(y, n);
+          k->axpy[n - 1](a, x, w.data());
+          EXPECT_EQ(w, z_eigen) << k->name << " n " << n;
+        }
       }
     }
   }
+}
+
+// Where the CPU has AVX2 the solver uses the 4-wide kernels (unless
+// CERES_IK_SDP_KERNELS=baseline); the test above compares them too.
+TEST(RowKernels, Avx2SelectedWhereAvailable) {
+  const RowKernels* avx2 = Avx2RowKernels();
+  if (avx2 == nullptr) {
+    GTEST_SKIP() << "no AVX2 on this CPU or compiler: only the baseline "
+                    "kernels are tested";
+  }
+  const char* forced = std::getenv("CERES_IK_SDP_KERNELS");
+  const bool baseline = forced != nullptr && std::string(forced) == "baseline";
+  EXPECT_EQ(active_row_kernels, baseline ? &kBaselineRowKernels : avx2);
 }
 
 }  // namespace
