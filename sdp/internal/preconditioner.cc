@@ -282,15 +282,29 @@ bool PenaltyPreconditioner::Setup(const Eigen::VectorXd& x, double sigma,
 }
 
 bool PenaltyPreconditioner::FactorizeDense(double regularization) {
-  const Eigen::MatrixXd gram(gram_);
-  single_ = regularization >=
-            kSingleMargin * FLT_EPSILON * gram.diagonal().maxCoeff();
+  // Straight from the sparse lower triangle into the kept dense storage
+  // (a dense double copy and its float cast were ~3 MB of fresh pages per
+  // set-up on theta2); the float entries are the same casts as before.
+  const int m = static_cast<int>(gram_.rows());
+  const double* g = gram_.valuePtr();
+  double max_diagonal = g[gram_diagonal_[0]];
+  for (int a = 1; a < m; ++a)
+    max_diagonal = std::max(max_diagonal, g[gram_diagonal_[a]]);
+  single_ = regularization >= kSingleMargin * FLT_EPSILON * max_diagonal;
   if (single_) {
-    dense_llt_single_.compute(gram.cast<float>());
-    if (dense_llt_single_.info() == Eigen::Success) return true;
+    dense_single_.SetZero(m);
+    const int* outer = gram_.outerIndexPtr();
+    const int* inner = gram_.innerIndexPtr();
+    for (int j = 0; j < m; ++j) {
+      float* column = dense_single_.column(j);
+      for (int p = outer[j]; p < outer[j + 1]; ++p)
+        column[inner[p]] = static_cast<float>(g[p]);
+    }
+    if (dense_single_.Factorize()) return true;
     single_ = false;  // not positive definite in single precision
   }
-  dense_llt_.compute(gram);
+  dense_gram_ = gram_;
+  dense_llt_.compute(dense_gram_);
   return dense_llt_.info() == Eigen::Success;
 }
 
@@ -312,7 +326,7 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
   if (dense_active_ && single_) {
     // CG stays in double: only the preconditioner is approximate.
     w_single_ = w_.cast<float>();
-    dense_llt_single_.solveInPlace(w_single_);
+    dense_single_.SolveInPlace(w_single_.data());
     w_ = w_single_.cast<double>();
   } else if (dense_active_) {
     dense_llt_.solveInPlace(w_);

@@ -23,6 +23,7 @@
 #include <Eigen/SparseCore>
 #include <vector>
 
+#include "sdp/internal/dense_cholesky.h"
 #include "sdp/internal/model.h"
 
 namespace ceres_ik {
@@ -97,10 +98,13 @@ class PenaltyPreconditioner {
   bool dense_ = false, dense_active_ = false;
   double setup_flops_ = 0.0;
   Eigen::LLT<Eigen::MatrixXd> dense_llt_;
+  Eigen::MatrixXd dense_gram_;  // its input, kept: no 2 MB per set-up
   // The dense factor in single precision where that is safe (Setup):
-  // half the set-up and triangular-solve cost (theta2, Sec. 7.10).
+  // half the set-up and triangular-solve cost (theta2, Sec. 7.10), and
+  // with AVX2 / AVX-512 where the CPU has them (Sec. 7.12). Assembled in
+  // place from gram_.
   bool single_ = false;
-  Eigen::LLT<Eigen::MatrixXf> dense_llt_single_;
+  DenseCholeskyF dense_single_;
   Eigen::VectorXf w_single_;
   std::vector<RowMatrix> scratch_;  // per block, n_k x r_k, kept zero
   Eigen::VectorXd w_, u_;

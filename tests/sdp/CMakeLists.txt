@@ -9,4 +9,5 @@ ceres_ik_test(sdp_augmented_lagrangian_test SOURCES augmented_lagrangian_test.cc
 ceres_ik_test(sdp_constrained_manifold_test SOURCES constrained_manifold_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_sparse_solve_test SOURCES sparse_solve_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_row_axpy_test SOURCES row_axpy_test.cc LIBS CeresIk::sdp)
+ceres_ik_test(sdp_dense_cholesky_test SOURCES dense_cholesky_test.cc LIBS CeresIk::sdp)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sdp_tool_tests.cmake)
