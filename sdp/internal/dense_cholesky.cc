@@ -137,8 +137,6 @@ inline float Sqrt(float d) { return _mm_cvtss_f32(_mm_sqrt_ss(_mm_set_ss(d))); }
 
 #endif  // CERES_IK_SDP_WIDE_SIMD
 
-int Width(SimdPath path) { return path == SimdPath::kAvx512 ? 16 : 8; }
-
 SimdPath DetectSimdPath() {
   SimdPath best = SimdPath::kDefault;
   if (SimdPathSupported(SimdPath::kAvx512)) {
@@ -209,21 +207,30 @@ DenseCholeskyF::DenseCholeskyF(SimdPath path)
 void DenseCholeskyF::SetZero(int m) {
   if (m != m_) {
     m_ = m;
+    blocks_ = (m + 15) / 16;
     // The default path runs Eigen's code on exactly the layout of an
     // Eigen::MatrixXf (leading dimension m), so its results are those of
-    // LLT<MatrixXf> bit for bit; the wide ones pad to whole 16-float vectors.
-    ld_ = path_ == SimdPath::kDefault ? m : (m + 15) / 16 * 16;
-    storage_.Resize(static_cast<size_t>(ld_) * ld_);
+    // LLT<MatrixXf> bit for bit.
+    const size_t tiles = static_cast<size_t>(blocks_) * (blocks_ + 1) / 2;
+    storage_.Resize(path_ == SimdPath::kDefault ? static_cast<size_t>(m) * m
+                                                : 256 * tiles);
     data_ = storage_.data();
-    const int w = path_ == SimdPath::kDefault ? 0 : Width(path_);
-    packed_.Resize(static_cast<size_t>(ld_) * (ld_ - w) / 2);
-    inverses_.Resize(static_cast<size_t>(2) * ld_ * w);
-    rhs_.Resize(w == 0 ? 0 : ld_);
+    const bool wide = path_ != SimdPath::kDefault;
+    inverses_.Resize(wide ? 512 * static_cast<size_t>(blocks_) : 0);
+    rhs_.Resize(wide ? 16 * static_cast<size_t>(blocks_) : 0);
     return;
   }
-  // Rows [j, ld_) of every column, padding included (a failed factorisation
-  // may leave them non-zero).
-  for (int j = 0; j < ld_; ++j) std::fill(column(j) + j, column(j) + ld_, 0.0f);
+  if (path_ == SimdPath::kDefault) {
+    for (int j = 0; j < m_; ++j) {
+      float* column = data_ + static_cast<size_t>(j) * m_;
+      std::fill(column + j, column + m_, 0.0f);
+    }
+  } else {
+    // Every tile, padding included (a failed factorisation may leave it
+    // non-zero).
+    const size_t tiles = static_cast<size_t>(blocks_) * (blocks_ + 1) / 2;
+    std::fill(data_, data_ + 256 * tiles, 0.0f);
+  }
 }
 
 bool DenseCholeskyF::Factorize() {
@@ -231,13 +238,13 @@ bool DenseCholeskyF::Factorize() {
 #if CERES_IK_SDP_WIDE_SIMD
   if (path_ != SimdPath::kDefault) {
     // Identity in the padding: the factor of diag(A, I) is diag(L, I).
-    for (int j = m_; j < ld_; ++j) (*this)(j, j) = 1.0f;
+    for (int j = m_; j < 16 * blocks_; ++j) (*this)(j, j) = 1.0f;
     if (path_ == SimdPath::kAvx512) {
-      if (!avx512::Factor(data_, ld_, ld_)) return false;
-      avx512::Pack(data_, ld_, ld_, packed_.data(), inverses_.data());
+      if (!avx512::Factor(data_, blocks_)) return false;
+      avx512::InvertDiagonalTiles(data_, blocks_, inverses_.data());
     } else {
-      if (!avx2::Factor(data_, ld_, ld_)) return false;
-      avx2::Pack(data_, ld_, ld_, packed_.data(), inverses_.data());
+      if (!avx2::Factor(data_, blocks_)) return false;
+      avx2::InvertDiagonalTiles(data_, blocks_, inverses_.data());
     }
     return true;
   }
@@ -254,11 +261,11 @@ void DenseCholeskyF::SolveInPlace(float* x) const {
   if (path_ != SimdPath::kDefault) {
     float* rhs = rhs_.data();
     std::copy(x, x + m_, rhs);
-    std::fill(rhs + m_, rhs + ld_, 0.0f);
+    std::fill(rhs + m_, rhs + 16 * blocks_, 0.0f);
     if (path_ == SimdPath::kAvx512) {
-      avx512::Solve(packed_.data(), inverses_.data(), ld_, rhs);
+      avx512::Solve(data_, inverses_.data(), blocks_, rhs);
     } else {
-      avx2::Solve(packed_.data(), inverses_.data(), ld_, rhs);
+      avx2::Solve(data_, inverses_.data(), blocks_, rhs);
     }
     std::copy(rhs, rhs + m_, x);
     return;

@@ -12,11 +12,10 @@
 // runs in double); each reports a matrix that is not positive definite in
 // float (a pivot <= 0, and for the wide paths also an infinite or NaN one).
 //
-// Storage: column-major with the leading dimension rounded up to 16 and the
-// matrix padded to that size (identity in the padding, zero rows below), so
-// the wide kernels run on whole vectors and column blocks without tails.
-// Only the lower triangle is read and written; the strict upper triangle is
-// scratch.
+// Storage: the default path an m x m column-major matrix (Eigen's layout);
+// the wide ones the lower triangle of the matrix padded to a multiple of 16
+// in 16 x 16 tiles (dense_cholesky_kernels.inc), so the kernels run on whole
+// vectors and tiles without tails. Only the lower triangle is read.
 #ifndef CERES_IK_SDP_INTERNAL_DENSE_CHOLESKY_H_
 #define CERES_IK_SDP_INTERNAL_DENSE_CHOLESKY_H_
 
@@ -51,10 +50,8 @@ class DenseCholeskyF {
   void SetZero(int m);
   // Entry (i, j), i >= j, of the lower triangle: before Factorize the
   // matrix, after a successful one L.
-  float& operator()(int i, int j) { return data_[j * ld_ + i]; }
-  float operator()(int i, int j) const { return data_[j * ld_ + i]; }
-  // Column j (entries i >= j of the lower triangle at [i]).
-  float* column(int j) { return data_ + j * ld_; }
+  float& operator()(int i, int j) { return data_[Offset(i, j)]; }
+  float operator()(int i, int j) const { return data_[Offset(i, j)]; }
   // L L^T = the matrix, in place. False if it is not positive definite in
   // single precision (the contents are then undefined; Solve must not be
   // used until a successful Factorize).
@@ -75,13 +72,22 @@ class DenseCholeskyF {
     float* data_ = nullptr;
   };
 
+  size_t Offset(int i, int j) const {
+    if (path_ == SimdPath::kDefault) return static_cast<size_t>(j) * m_ + i;
+    // 16 x 16 tiles of the lower triangle, panel by panel (the kernels).
+    const size_t I = i / 16, J = j / 16;
+    return 256 * (J * blocks_ - J * (J - 1) / 2 + I - J) + j % 16 * 16 + i % 16;
+  }
+
   SimdPath path_;
-  int m_ = 0, ld_ = 0;
-  Buffer storage_;  // ld_ x ld_
+  int m_ = 0;
+  // The wide paths' matrix is padded to 16 blocks_ rows and columns
+  // (identity in the padding, zero rows below m_ in the other columns).
+  int blocks_ = 0;
+  Buffer storage_;  // the matrix (m_ x m_ column-major, or the tiles)
   float* data_ = nullptr;
-  // The wide paths' factor rearranged for the solves (the kernels' Pack).
-  Buffer packed_, inverses_;
-  Buffer rhs_;  // ld_, zero beyond m_
+  Buffer inverses_;  // the wide paths' diagonal tile inverses (the kernels)
+  Buffer rhs_;       // 16 blocks_, zero beyond m_
 };
 
 }  // namespace internal

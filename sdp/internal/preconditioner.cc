@@ -296,9 +296,8 @@ bool PenaltyPreconditioner::FactorizeDense(double regularization) {
     const int* outer = gram_.outerIndexPtr();
     const int* inner = gram_.innerIndexPtr();
     for (int j = 0; j < m; ++j) {
-      float* column = dense_single_.column(j);
       for (int p = outer[j]; p < outer[j + 1]; ++p)
-        column[inner[p]] = static_cast<float>(g[p]);
+        dense_single_(inner[p], j) = static_cast<float>(g[p]);
     }
     if (dense_single_.Factorize()) return true;
     single_ = false;  // not positive definite in single precision
