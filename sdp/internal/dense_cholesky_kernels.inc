@@ -46,13 +46,23 @@ inline void UpdateTile(float* a, long nb, long i0, long j0) {
     for (int r = 0; r < R; ++r) rows[r] = a + EntryOffset(nb, i0 + r * kW, p0);
     const float* bc = a + EntryOffset(nb, j0, p0);
     const long count = j0 - p0 < kT ? j0 - p0 : kT;
+    // A panel's 16 products summed on their own, then subtracted: a sum of
+    // j0 / 16 + 16 terms in float instead of j0 (the factor's error was ~4x
+    // Eigen's blocked one at m = 497 with one running sum, ~1x with these).
+    V part[R][kC];
+    for (int r = 0; r < R; ++r) {
+      for (int c = 0; c < kC; ++c) part[r][c] = Zero();
+    }
     for (long p = 0; p < count; ++p) {
       V l[R];
       for (int r = 0; r < R; ++r) l[r] = Load(rows[r] + p * kT);
       for (int c = 0; c < kC; ++c) {
         const V b = Set1(bc[p * kT + c]);
-        for (int r = 0; r < R; ++r) acc[r][c] = Fnmadd(l[r], b, acc[r][c]);
+        for (int r = 0; r < R; ++r) part[r][c] = Fmadd(l[r], b, part[r][c]);
       }
+    }
+    for (int r = 0; r < R; ++r) {
+      for (int c = 0; c < kC; ++c) acc[r][c] = Sub(acc[r][c], part[r][c]);
     }
   }
   for (int r = 0; r < R; ++r) {

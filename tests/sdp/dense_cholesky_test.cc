@@ -26,8 +26,9 @@ namespace {
 const std::vector<int> kSizes = {1,  2,  3,  7,  8,  9,   15,  16,  17, 31,
                                  32, 33, 47, 64, 65, 100, 136, 257, 497};
 
-// A random SPD matrix with eigenvalues in [1, 1 + m / 4] (well conditioned
-// in float): B B^T / (4 m) + I for a Gaussian B.
+// A random SPD matrix with eigenvalues in about [1, 2] (well conditioned in
+// float): B B^T / (4 m) + I for a Gaussian m x m B (B B^T / m has its
+// spectrum in [0, 4]), so the off-diagonal entries are ~1 / (2 sqrt(m)).
 Eigen::MatrixXd RandomSpd(int m, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
@@ -58,8 +59,9 @@ class DenseCholeskyTest : public ::testing::TestWithParam<SimdPath> {
 
 // L against the double factor of the float-rounded matrix, and the solve
 // against the double solve, relative to their norms: the float rounding of
-// a factorisation with condition number <= 1 + m / 4 (observed 1e-6 .. 1e-5;
-// an index or block error gives O(1)).
+// a factorisation with condition number <= 2 (observed up to 7e-8 for L and
+// 4e-7 for the solve, Eigen's and the wide paths alike; a 1e-4 error in one
+// kernel's update, or an index error, is far above the tolerances).
 TEST_P(DenseCholeskyTest, MatchesEigenOnRandomSpdMatrices) {
   DenseCholeskyF chol(GetParam());
   ASSERT_EQ(chol.path(), GetParam());
@@ -76,7 +78,7 @@ TEST_P(DenseCholeskyTest, MatchesEigenOnRandomSpdMatrices) {
     Eigen::MatrixXd l = Eigen::MatrixXd::Zero(m, m);
     for (int j = 0; j < m; ++j)
       for (int i = j; i < m; ++i) l(i, j) = chol(i, j);
-    EXPECT_LE((l - l_exact).norm(), 1e-5 * l_exact.norm());
+    EXPECT_LE((l - l_exact).norm(), 5e-7 * l_exact.norm());
 
     std::mt19937 rng(m);
     std::normal_distribution<double> g(0.0, 1.0);
@@ -85,7 +87,7 @@ TEST_P(DenseCholeskyTest, MatchesEigenOnRandomSpdMatrices) {
     Eigen::VectorXf x = b.cast<float>();
     chol.SolveInPlace(x.data());
     const Eigen::VectorXd x_exact = exact.solve(b.cast<float>().cast<double>());
-    EXPECT_LE((x.cast<double>() - x_exact).norm(), 1e-5 * x_exact.norm());
+    EXPECT_LE((x.cast<double>() - x_exact).norm(), 3e-6 * x_exact.norm());
     // Solving again with the same factor gives the same result (the solve
     // leaves the factor and its padding as they were).
     Eigen::VectorXf y = b.cast<float>();
