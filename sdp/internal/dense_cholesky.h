@@ -7,7 +7,7 @@
 // the wide kernels are compiled with per-function target attributes and
 // picked at run time from the CPU's features: AVX-512 (16 floats), AVX2 +
 // FMA (8 floats), and elsewhere (any other CPU, or when asked for) Eigen's
-// LLT code on the same storage, so nothing changes where no AVX is present.
+// LLT code on an m x m matrix, so nothing changes where AVX2 is absent.
 // The paths round differently (a float factor is only a preconditioner; CG
 // runs in double); each reports a matrix that is not positive definite in
 // float (a pivot <= 0, and for the wide paths also an infinite or NaN one).
