@@ -84,8 +84,9 @@ inline constexpr std::array<DotFunction, kMaxFixedRow> kFixedDot =
 // bits: an axpy is elementwise (a x + y, no fused multiply-add), and the
 // 4-wide dot's lanes are exactly the two 2-wide accumulators above, summed
 // in the same order. Chosen once at start-up (SelectRowKernels); the
-// environment variable CERES_IK_SDP_KERNELS=baseline keeps the 2-wide ones
-// (for A/B measurements in one binary).
+// environment variable CERES_IK_SDP_SIMD=default keeps the 2-wide ones, as
+// it keeps the dense kernels' default path (dense_cholesky.h; for A/B
+// measurements in one binary).
 struct RowKernels {
   const char* name;
   std::array<AxpyFunction, kMaxFixedRow> axpy;

@@ -96,6 +96,8 @@ const RowKernels kAvx2RowKernels =
 
 const RowKernels* Avx2RowKernels() {
 #ifdef CERES_IK_SDP_HAVE_AVX2_KERNELS
+  // Before the library's constructors have run, the CPU model needs this.
+  __builtin_cpu_init();
   if (__builtin_cpu_supports("avx2")) return &kAvx2RowKernels;
 #endif
   return nullptr;
@@ -106,8 +108,9 @@ const RowKernels* active_row_kernels = &kBaselineRowKernels;
 namespace {
 
 const RowKernels* SelectRowKernels() {
-  const char* forced = std::getenv("CERES_IK_SDP_KERNELS");
-  if (forced != nullptr && std::strcmp(forced, "baseline") == 0)
+  // The same switch as the dense kernels' (dense_cholesky.h).
+  const char* cap = std::getenv("CERES_IK_SDP_SIMD");
+  if (cap != nullptr && std::strcmp(cap, "default") == 0)
     return &kBaselineRowKernels;
   const RowKernels* avx2 = Avx2RowKernels();
   return avx2 != nullptr ? avx2 : &kBaselineRowKernels;

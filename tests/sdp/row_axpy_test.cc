@@ -67,15 +67,15 @@ TEST(RowKernels, BitForBitEigen) {
 }
 
 // Where the CPU has AVX2 the solver uses the 4-wide kernels (unless
-// CERES_IK_SDP_KERNELS=baseline); the test above compares them too.
+// CERES_IK_SDP_SIMD=default); the test above compares them too.
 TEST(RowKernels, Avx2SelectedWhereAvailable) {
   const RowKernels* avx2 = Avx2RowKernels();
   if (avx2 == nullptr) {
     GTEST_SKIP() << "no AVX2 on this CPU or compiler: only the baseline "
                     "kernels are tested";
   }
-  const char* forced = std::getenv("CERES_IK_SDP_KERNELS");
-  const bool baseline = forced != nullptr && std::string(forced) == "baseline";
+  const char* cap = std::getenv("CERES_IK_SDP_SIMD");
+  const bool baseline = cap != nullptr && std::string(cap) == "default";
   EXPECT_EQ(active_row_kernels, baseline ? &kBaselineRowKernels : avx2);
 }
 
