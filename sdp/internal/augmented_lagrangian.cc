@@ -112,28 +112,45 @@ void Model::DenseConstraintJacobian(const Eigen::VectorXd& x,
   }
 }
 
+namespace {
+
+// Per-position coefficients of one block for GatherRows (thread_local: no
+// allocation per product once grown).
+std::vector<double>& PositionScratch(const Block& b) {
+  thread_local std::vector<double> c2;
+  if (c2.size() < b.prow.size()) c2.resize(b.prow.size());
+  return c2;
+}
+
+// The scatter over the visited positions as one gather per row.
+void GatherRows(const Block& b, const double* c2, const double* z, double* o) {
+  internal::GatherRows(b.inc_start, b.inc_pos, b.inc_partner, c2, z, o, b.n,
+                       b.rank);
+}
+
+}  // namespace
+
 void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
                      Eigen::VectorXd* grad) const {
   for (size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     const auto Yk = Y(x, static_cast<int>(k));
     Eigen::Map<RowMatrix> Gk(grad->data() + b.offset, b.n, b.rank);
-    const auto add = [&](int p, double coef) {
+    std::vector<double>& c2 = PositionScratch(b);
+    const auto coef = [&](int p, double c) {
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
-        coef -= lambda(b.cidx[q]) * b.cval[q];
+        c -= lambda(b.cidx[q]) * b.cval[q];
       }
-      if (coef == 0.0) return;
-      const int r = b.prow[p], c = b.pcol[p], n = b.rank;
-      RowAxpy(2.0 * coef, Yk.data() + c * n, Gk.data() + r * n, n);
-      if (r != c) RowAxpy(2.0 * coef, Yk.data() + r * n, Gk.data() + c * n, n);
+      c2[p] = 2.0 * c;
     };
     if (b.low_rank_c()) {
       AddLowRankObjective(b, Yk, &Gk);
-      for (int p : b.alm_pos) add(p, 0.0);
-      continue;
+      for (int p : b.alm_pos) coef(p, 0.0);
+    } else {
+      const int np = static_cast<int>(b.prow.size());
+      for (int p = 0; p < np; ++p) coef(p, b.pc[p]);
     }
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) add(p, b.pc[p]);
+    GatherRows(b, c2.data(), Yk.data(), Gk.data());
   }
 }
 
@@ -163,20 +180,15 @@ void Model::ApplyCoefficients(const std::vector<std::vector<double>>& coef,
     const Block& b = blocks_[k];
     const auto Zk = Y(z, static_cast<int>(k));
     Eigen::Map<RowMatrix> Ok(out->data() + b.offset, b.n, b.rank);
-    const auto add = [&](int p) {
-      const double c = 2.0 * coef[k][p];
-      if (c == 0.0) return;
-      const int r = b.prow[p], cc = b.pcol[p], n = b.rank;
-      RowAxpy(c, Zk.data() + cc * n, Ok.data() + r * n, n);
-      if (r != cc) RowAxpy(c, Zk.data() + r * n, Ok.data() + cc * n, n);
-    };
+    std::vector<double>& c2 = PositionScratch(b);
     if (b.low_rank_c()) {
       AddLowRankObjective(b, Zk, &Ok);
-      for (int p : b.alm_pos) add(p);
-      continue;
+      for (int p : b.alm_pos) c2[p] = 2.0 * coef[k][p];
+    } else {
+      const int np = static_cast<int>(b.prow.size());
+      for (int p = 0; p < np; ++p) c2[p] = 2.0 * coef[k][p];
     }
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) add(p);
+    GatherRows(b, c2.data(), Zk.data(), Ok.data());
   }
 }
 
@@ -220,23 +232,21 @@ void Model::ApplyConstraints(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
     if (b.cidx.empty()) continue;
     const auto Yk = Y(x, static_cast<int>(k));
     Eigen::Map<RowMatrix> Ok(out->data() + b.offset, b.n, b.rank);
-    const auto add = [&](int p) {
+    std::vector<double>& c2 = PositionScratch(b);
+    const auto coef = [&](int p) {
       double c = 0.0;
       for (int q = b.pstart[p]; q < b.pstart[p + 1]; ++q) {
         c += w(b.cidx[q]) * b.cval[q];
       }
-      if (c == 0.0) return;
-      c *= 2.0;
-      const int r = b.prow[p], cc = b.pcol[p], n = b.rank;
-      RowAxpy(c, Yk.data() + cc * n, Ok.data() + r * n, n);
-      if (r != cc) RowAxpy(c, Yk.data() + r * n, Ok.data() + cc * n, n);
+      c2[p] = 2.0 * c;
     };
     if (b.low_rank_c()) {
-      for (int p : b.alm_pos) add(p);
-      continue;
+      for (int p : b.alm_pos) coef(p);
+    } else {
+      const int np = static_cast<int>(b.prow.size());
+      for (int p = 0; p < np; ++p) coef(p);
     }
-    const int np = static_cast<int>(b.prow.size());
-    for (int p = 0; p < np; ++p) add(p);
+    GatherRows(b, c2.data(), Yk.data(), Ok.data());
   }
 }
 

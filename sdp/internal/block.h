@@ -77,6 +77,14 @@ struct Block {
   Eigen::VectorXd cs;
   std::vector<int> alm_pos;
   bool low_rank_c() const { return cs.size() > 0; }
+  // The positions the per-iteration loops visit (all, or alm_pos with a
+  // low-rank C) by row: row i's entries inc_pos / inc_partner[inc_start[i]
+  // .. inc_start[i + 1]) are the positions (i, j) and (j, i) in increasing
+  // position order, each with its other row j. A scatter over positions
+  // (o_i += c_p z_j, o_j += c_p z_i) then becomes one gather per row that
+  // keeps o_i in registers and adds the same terms in the same order, so
+  // the same bits (Model::BuildRowIncidence, GatherRows).
+  std::vector<int> inc_start, inc_pos, inc_partner;
 };
 
 }  // namespace internal

@@ -247,6 +247,36 @@ void Model::DetectLowRankObjective(Block* blk) const {
   blk->alm_pos = alm_pos;
 }
 
+void Model::BuildRowIncidence(Block* blk) {
+  const int n = blk->n;
+  std::vector<int> visited;
+  if (blk->low_rank_c()) {
+    visited = blk->alm_pos;
+  } else {
+    visited.resize(blk->prow.size());
+    for (size_t p = 0; p < visited.size(); ++p)
+      visited[p] = static_cast<int>(p);
+  }
+  blk->inc_start.assign(n + 1, 0);
+  for (int p : visited) {
+    ++blk->inc_start[blk->prow[p] + 1];
+    if (blk->prow[p] != blk->pcol[p]) ++blk->inc_start[blk->pcol[p] + 1];
+  }
+  for (int i = 0; i < n; ++i) blk->inc_start[i + 1] += blk->inc_start[i];
+  blk->inc_pos.resize(blk->inc_start[n]);
+  blk->inc_partner.resize(blk->inc_start[n]);
+  std::vector<int> fill(blk->inc_start.begin(), blk->inc_start.end() - 1);
+  for (int p : visited) {  // increasing p: each row's list is in p order
+    const int r = blk->prow[p], c = blk->pcol[p];
+    blk->inc_pos[fill[r]] = p;
+    blk->inc_partner[fill[r]++] = c;
+    if (r != c) {
+      blk->inc_pos[fill[c]] = p;
+      blk->inc_partner[fill[c]++] = r;
+    }
+  }
+}
+
 void Model::ScaleLpColumns(Block* blk) {
   if (!blk->diagonal) return;
   const int np = static_cast<int>(blk->prow.size());
@@ -586,6 +616,7 @@ void Model::SetObjectiveValues(const MergedEntries& cmerged) {
     blk.cs.resize(0);
     blk.alm_pos.clear();
     DetectLowRankObjective(&blk);
+    BuildRowIncidence(&blk);
   }
   ls_dirs_.clear();
   BuildLeastSquaresDirection(false);

@@ -176,6 +176,7 @@ class Model {
   void SetLinearConstraint(const MergedEntries& merged);
   void ScaleLpColumns(Block* blk);
   void DetectLowRankObjective(Block* blk) const;
+  static void BuildRowIncidence(Block* blk);
   // The objective part of Build at fixed positions: scale, values, the LP
   // column scaling, the low-rank form, the least-squares directions.
   void SetObjectiveValues(const MergedEntries& cmerged);

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <utility>
+#include <vector>
 
 namespace ceres_ik {
 namespace sdp {
@@ -79,6 +80,31 @@ constexpr std::array<DotFunction, sizeof...(I)> FixedDotTable(
 inline constexpr std::array<DotFunction, kMaxFixedRow> kFixedDot =
     FixedDotTable(std::make_integer_sequence<int, kMaxFixedRow>{});
 
+// o += sum_k c[pos[k]] z_{partner[k]} over rows of length N (z row-major,
+// N columns), the terms in k order, each a c z + o as FixedAxpy does and
+// zero coefficients skipped: the gather form of a scatter over positions
+// (Block::inc_*), bit for bit the same as calling FixedAxpy term by term.
+template <int N>
+void FixedGather(const double* c, const int* pos, const int* partner, int count,
+                 const double* z, double* o) {
+  for (int k = 0; k < count; ++k) {
+    const double ck = c[pos[k]];
+    if (ck != 0.0) FixedAxpy<N>(ck, z + partner[k] * N, o);
+  }
+}
+
+using GatherFunction = void (*)(const double*, const int*, const int*, int,
+                                const double*, double*);
+
+template <int... I>
+constexpr std::array<GatherFunction, sizeof...(I)> FixedGatherTable(
+    std::integer_sequence<int, I...>) {
+  return {&FixedGather<I + 1>...};
+}
+
+inline constexpr std::array<GatherFunction, kMaxFixedRow> kFixedGather =
+    FixedGatherTable(std::make_integer_sequence<int, kMaxFixedRow>{});
+
 // The kernel tables in use: the ones above, or on a CPU with AVX2 the same
 // arithmetic in 4-wide registers (row_axpy_avx2.cc). Both give the same
 // bits: an axpy is elementwise (a x + y, no fused multiply-add), and the
@@ -91,10 +117,11 @@ struct RowKernels {
   const char* name;
   std::array<AxpyFunction, kMaxFixedRow> axpy;
   std::array<DotFunction, kMaxFixedRow> dot;
+  std::array<GatherFunction, kMaxFixedRow> gather;
 };
 
 inline constexpr RowKernels kBaselineRowKernels = {"baseline", kFixedAxpy,
-                                                   kFixedDot};
+                                                   kFixedDot, kFixedGather};
 
 // nullptr where the CPU (or the compiler) has no AVX2.
 const RowKernels* Avx2RowKernels();
@@ -118,6 +145,32 @@ inline void RowAxpy(double a, const double* x, double* y, int n) {
   }
   Eigen::Map<Eigen::VectorXd>(y, n) +=
       a * Eigen::Map<const Eigen::VectorXd>(x, n);
+}
+
+// For every row i of a block's factor-shaped matrices (n x r, row-major):
+// o_i += sum over the row's incidence (Block::inc_*) of c_p z_j, i.e. the
+// scatter "for each visited position p = (r, c): o_r += c_p z_c, o_c +=
+// c_p z_r" with the same bits. c is indexed by position.
+inline void GatherRows(const std::vector<int>& inc_start,
+                       const std::vector<int>& inc_pos,
+                       const std::vector<int>& inc_partner, const double* c,
+                       const double* z, double* o, int n_rows, int r) {
+  const int* pos = inc_pos.data();
+  const int* partner = inc_partner.data();
+  if (r >= 1 && r <= kMaxFixedRow) {
+    const GatherFunction g = active_row_kernels->gather[r - 1];
+    for (int i = 0; i < n_rows; ++i) {
+      const int b = inc_start[i], e = inc_start[i + 1];
+      if (b < e) g(c, pos + b, partner + b, e - b, z, o + i * r);
+    }
+    return;
+  }
+  for (int i = 0; i < n_rows; ++i) {
+    for (int k = inc_start[i]; k < inc_start[i + 1]; ++k) {
+      const double ck = c[pos[k]];
+      if (ck != 0.0) RowAxpy(ck, z + partner[k] * r, o + i * r, r);
+    }
+  }
 }
 
 }  // namespace internal

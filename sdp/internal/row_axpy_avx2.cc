@@ -65,6 +65,48 @@ __attribute__((target("avx2"))) double Avx2Dot(const double* x,
   return res;
 }
 
+// FixedGather with o kept in registers: per element the same sequence of
+// o + c z (multiply, then add) as the term-by-term axpys.
+template <int N>
+__attribute__((target("avx2"))) void Avx2Gather(const double* c, const int* pos,
+                                                const int* partner, int count,
+                                                const double* z, double* o) {
+  constexpr int kWide = N / 4, kHalf = (N % 4) / 2, kOdd = N % 2;
+  __m256d acc[kWide > 0 ? kWide : 1];
+  __m128d half = _mm_setzero_pd();
+  double odd = 0.0;
+  for (int w = 0; w < kWide; ++w) acc[w] = _mm256_loadu_pd(o + 4 * w);
+  if constexpr (kHalf) half = _mm_loadu_pd(o + 4 * kWide);
+  if constexpr (kOdd) odd = o[N - 1];
+  for (int k = 0; k < count; ++k) {
+    const double ck = c[pos[k]];
+    if (ck == 0.0) continue;
+    const double* zr = z + partner[k] * N;
+    const __m256d vc = _mm256_set1_pd(ck);
+    for (int w = 0; w < kWide; ++w) {
+      acc[w] =
+          _mm256_add_pd(acc[w], _mm256_mul_pd(vc, _mm256_loadu_pd(zr + 4 * w)));
+    }
+    if constexpr (kHalf) {
+      half = _mm_add_pd(half, _mm_mul_pd(_mm256_castpd256_pd128(vc),
+                                         _mm_loadu_pd(zr + 4 * kWide)));
+    }
+    if constexpr (kOdd) odd = odd + ck * zr[N - 1];
+  }
+  for (int w = 0; w < kWide; ++w) _mm256_storeu_pd(o + 4 * w, acc[w]);
+  if constexpr (kHalf) _mm_storeu_pd(o + 4 * kWide, half);
+  if constexpr (kOdd) o[N - 1] = odd;
+}
+
+template <int N>
+constexpr GatherFunction Gather() {
+  if constexpr (N < 4) {
+    return &FixedGather<N>;
+  } else {
+    return &Avx2Gather<N>;
+  }
+}
+
 template <int N>
 constexpr AxpyFunction Axpy() {
   if constexpr (N < 4) {
@@ -85,7 +127,7 @@ constexpr DotFunction Dot() {
 
 template <int... I>
 RowKernels MakeAvx2Kernels(std::integer_sequence<int, I...>) {
-  return {"avx2", {Axpy<I + 1>()...}, {Dot<I + 1>()...}};
+  return {"avx2", {Axpy<I + 1>()...}, {Dot<I + 1>()...}, {Gather<I + 1>()...}};
 }
 
 const RowKernels kAvx2RowKernels =

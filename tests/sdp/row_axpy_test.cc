@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "gtest/gtest.h"
 
@@ -61,6 +62,46 @@ TEST(RowKernels, BitForBitEigen) {
           k->axpy[n - 1](a, x, w.data());
           EXPECT_EQ(w, z_eigen) << k->name << " n " << n;
         }
+      }
+    }
+  }
+}
+
+// The gather of a row (o += sum_k c[pos[k]] z_{partner[k]}, zero
+// coefficients skipped) is bit for bit the term-by-term axpys it replaces,
+// in both kernel sets, for every row length, with repeated partners and
+// zero coefficients.
+TEST(RowKernels, GatherIsTheTermByTermAxpys) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_int_distribution<int> row(0, 6);
+  for (int n = 1; n <= kMaxFixedRow; ++n) {
+    Eigen::VectorXd z(7 * n);
+    for (int i = 0; i < z.size(); ++i) z(i) = g(rng) * 1e2;
+    for (int count : {1, 2, 5, 13}) {
+      std::vector<double> c(count + 3);
+      for (double& v : c) v = g(rng);
+      c[1] = 0.0;  // skipped, as the scatter skipped zero coefficients
+      std::vector<int> pos(count), partner(count);
+      for (int k = 0; k < count; ++k) {
+        pos[k] = (k * 5 + 1) % static_cast<int>(c.size());
+        partner[k] = row(rng);
+      }
+      Eigen::VectorXd o0(n);
+      for (int i = 0; i < n; ++i) o0(i) = g(rng);
+      Eigen::VectorXd expected = o0;
+      for (int k = 0; k < count; ++k) {
+        if (c[pos[k]] == 0.0) continue;
+        Eigen::Map<Eigen::VectorXd>(expected.data(), n) +=
+            c[pos[k]] *
+            Eigen::Map<const Eigen::VectorXd>(z.data() + partner[k] * n, n);
+      }
+      for (const RowKernels* k : {&kBaselineRowKernels, Avx2RowKernels()}) {
+        if (k == nullptr) continue;
+        Eigen::VectorXd o = o0;
+        k->gather[n - 1](c.data(), pos.data(), partner.data(), count, z.data(),
+                         o.data());
+        EXPECT_EQ(o, expected) << k->name << " n " << n << " count " << count;
       }
     }
   }
