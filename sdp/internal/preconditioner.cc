@@ -131,11 +131,63 @@ void PenaltyPreconditioner::BuildStructure() {
   jt_.resize(m, model_.num_vars());
   jt_.setFromTriplets(trip.begin(), trip.end());
   BuildGramPattern();
+  BuildGather();
   scratch_.resize(K);
   for (int k = 0; k < K; ++k)
     scratch_[k].setZero(model_.block(k).n, model_.block(k).rank);
   analyzed_nonzeros_ = -1;
   dense_ = false;
+}
+
+// Apply's J_t^T w as one gather per variable range (the scatter "for each
+// a, each unit u of a: z_range(u) -= w_a v_u" with the range in registers,
+// the same terms in the same order: the same bits). Needs every range to be
+// either equal to or disjoint from every other (true by construction, see
+// BuildGramPattern; checked, else Apply keeps the scatter).
+void PenaltyPreconditioner::BuildGather() {
+  gather_ranges_.clear();
+  gather_start_.assign(1, 0);
+  gather_a_.clear();
+  gather_value_.clear();
+  const int nv = model_.num_vars();
+  std::vector<int> owner(nv, -1);           // range index of each variable
+  std::vector<std::pair<int, int>> ranges;  // (var_begin, length)
+  std::vector<int> unit_range(units_.size());
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const Unit& unit = units_[u];
+    if (unit.length < 1) return;
+    const int o = owner[unit.var_begin];
+    if (o >= 0) {
+      if (ranges[o].first != unit.var_begin ||
+          ranges[o].second != unit.length) {
+        return;
+      }
+      unit_range[u] = o;
+      continue;
+    }
+    for (int v = 0; v < unit.length; ++v) {
+      if (owner[unit.var_begin + v] >= 0) return;
+      owner[unit.var_begin + v] = static_cast<int>(ranges.size());
+    }
+    unit_range[u] = static_cast<int>(ranges.size());
+    ranges.emplace_back(unit.var_begin, unit.length);
+  }
+  std::vector<int> count(ranges.size() + 1, 0);
+  for (int ur : unit_range) ++count[ur + 1];
+  for (size_t i = 0; i < ranges.size(); ++i) count[i + 1] += count[i];
+  gather_a_.resize(units_.size());
+  gather_value_.resize(units_.size());
+  std::vector<int> fill(count.begin(), count.end() - 1);
+  const int m = static_cast<int>(unit_start_.size()) - 1;
+  for (int a = 0; a < m; ++a) {  // a, then u ascending: the scatter's order
+    for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
+      const int k = fill[unit_range[u]]++;
+      gather_a_[k] = a;
+      gather_value_[k] = units_[u].value_begin;
+    }
+  }
+  gather_ranges_ = std::move(ranges);
+  gather_start_ = std::move(count);
 }
 
 void PenaltyPreconditioner::BuildGramPattern() {
@@ -341,6 +393,17 @@ void PenaltyPreconditioner::Apply(const Eigen::VectorXd& r,
     for (int a = 0; a < m; ++a) w_(a) = u_(perm(a));
   }
   *z = r;
+  if (!gather_ranges_.empty()) {
+    neg_w_.resize(m);
+    for (int a = 0; a < m; ++a) neg_w_[a] = -w_(a);
+    for (size_t g = 0; g < gather_ranges_.size(); ++g) {
+      const int b = gather_start_[g], e = gather_start_[g + 1];
+      GatherRow(neg_w_.data(), gather_a_.data() + b, gather_value_.data() + b,
+                e - b, values, z->data() + gather_ranges_[g].first,
+                gather_ranges_[g].second);
+    }
+    return;
+  }
   for (int a = 0; a < m; ++a) {
     for (int u = unit_start_[a]; u < unit_start_[a + 1]; ++u) {
       const Unit& unit = units_[u];

@@ -90,6 +90,14 @@ class PenaltyPreconditioner {
     int value = 0, first = 0, second = 0, length = 0;
   };
   std::vector<GramTerm> gram_terms_;
+  void BuildGather();
+  // Apply's J_t^T w by variable range (BuildGather; empty: the scatter):
+  // range g = gather_ranges_[g] (var_begin, length) takes the terms
+  // gather_start_[g] .. gather_start_[g + 1]) of constraint gather_a_ with
+  // the J_t values from gather_value_ on.
+  std::vector<std::pair<int, int>> gather_ranges_;
+  std::vector<int> gather_start_, gather_a_, gather_value_;
+  std::vector<double> neg_w_;
   std::vector<int> gram_diagonal_;  // value index of each diagonal entry
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
   Eigen::Index analyzed_nonzeros_ = -1;

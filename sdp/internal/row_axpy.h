@@ -80,20 +80,21 @@ constexpr std::array<DotFunction, sizeof...(I)> FixedDotTable(
 inline constexpr std::array<DotFunction, kMaxFixedRow> kFixedDot =
     FixedDotTable(std::make_integer_sequence<int, kMaxFixedRow>{});
 
-// o += sum_k c[pos[k]] z_{partner[k]} over rows of length N (z row-major,
-// N columns), the terms in k order, each a c z + o as FixedAxpy does and
+// o += sum_k c[pos[k]] z[partner[k] * stride ..] over rows of length N
+// (stride N: the rows of a row-major n x N matrix; 1: element offsets), the
+// terms in k order, each a c z + o as FixedAxpy does and
 // zero coefficients skipped: the gather form of a scatter over positions
 // (Block::inc_*), bit for bit the same as calling FixedAxpy term by term.
 template <int N>
-void FixedGather(const double* c, const int* pos, const int* partner, int count,
-                 const double* z, double* o) {
+void FixedGather(const double* c, const int* pos, const int* partner,
+                 int stride, int count, const double* z, double* o) {
   for (int k = 0; k < count; ++k) {
     const double ck = c[pos[k]];
-    if (ck != 0.0) FixedAxpy<N>(ck, z + partner[k] * N, o);
+    if (ck != 0.0) FixedAxpy<N>(ck, z + partner[k] * stride, o);
   }
 }
 
-using GatherFunction = void (*)(const double*, const int*, const int*, int,
+using GatherFunction = void (*)(const double*, const int*, const int*, int, int,
                                 const double*, double*);
 
 template <int... I>
@@ -147,6 +148,19 @@ inline void RowAxpy(double a, const double* x, double* y, int n) {
       a * Eigen::Map<const Eigen::VectorXd>(x, n);
 }
 
+// One gather, o[0, n) += sum_k c[pos[k]] z[off[k] ..] (element offsets),
+// bit for bit the term-by-term RowAxpy calls.
+inline void GatherRow(const double* c, const int* pos, const int* off,
+                      int count, const double* z, double* o, int n) {
+  if (n >= 1 && n <= kMaxFixedRow) {
+    active_row_kernels->gather[n - 1](c, pos, off, 1, count, z, o);
+    return;
+  }
+  for (int k = 0; k < count; ++k) {
+    if (c[pos[k]] != 0.0) RowAxpy(c[pos[k]], z + off[k], o, n);
+  }
+}
+
 // For every row i of a block's factor-shaped matrices (n x r, row-major):
 // o_i += sum over the row's incidence (Block::inc_*) of c_p z_j, i.e. the
 // scatter "for each visited position p = (r, c): o_r += c_p z_c, o_c +=
@@ -161,7 +175,7 @@ inline void GatherRows(const std::vector<int>& inc_start,
     const GatherFunction g = active_row_kernels->gather[r - 1];
     for (int i = 0; i < n_rows; ++i) {
       const int b = inc_start[i], e = inc_start[i + 1];
-      if (b < e) g(c, pos + b, partner + b, e - b, z, o + i * r);
+      if (b < e) g(c, pos + b, partner + b, r, e - b, z, o + i * r);
     }
     return;
   }

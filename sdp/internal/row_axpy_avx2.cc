@@ -69,8 +69,9 @@ __attribute__((target("avx2"))) double Avx2Dot(const double* x,
 // o + c z (multiply, then add) as the term-by-term axpys.
 template <int N>
 __attribute__((target("avx2"))) void Avx2Gather(const double* c, const int* pos,
-                                                const int* partner, int count,
-                                                const double* z, double* o) {
+                                                const int* partner, int stride,
+                                                int count, const double* z,
+                                                double* o) {
   constexpr int kWide = N / 4, kHalf = (N % 4) / 2, kOdd = N % 2;
   __m256d acc[kWide > 0 ? kWide : 1];
   __m128d half = _mm_setzero_pd();
@@ -81,7 +82,7 @@ __attribute__((target("avx2"))) void Avx2Gather(const double* c, const int* pos,
   for (int k = 0; k < count; ++k) {
     const double ck = c[pos[k]];
     if (ck == 0.0) continue;
-    const double* zr = z + partner[k] * N;
+    const double* zr = z + partner[k] * stride;
     const __m256d vc = _mm256_set1_pd(ck);
     for (int w = 0; w < kWide; ++w) {
       acc[w] =

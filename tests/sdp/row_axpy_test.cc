@@ -99,8 +99,8 @@ TEST(RowKernels, GatherIsTheTermByTermAxpys) {
       for (const RowKernels* k : {&kBaselineRowKernels, Avx2RowKernels()}) {
         if (k == nullptr) continue;
         Eigen::VectorXd o = o0;
-        k->gather[n - 1](c.data(), pos.data(), partner.data(), count, z.data(),
-                         o.data());
+        k->gather[n - 1](c.data(), pos.data(), partner.data(), n, count,
+                         z.data(), o.data());
         EXPECT_EQ(o, expected) << k->name << " n " << n << " count " << count;
       }
     }
