@@ -433,10 +433,19 @@ int Run() {
     auto row = [&](const std::string& name, const std::vector<double>& cost,
                    const std::vector<double>& time, int exact, int runs,
                    const std::string& certified) {
+      // Normalised costs need a local start per pose (the reference):
+      // "n/a" rather than "nan" when --methods has none.
+      const auto cell = [](double v) {
+        char buf[32];
+        if (!std::isfinite(v)) return std::string("n/a");
+        std::snprintf(buf, sizeof(buf), "%.4g", v);
+        return std::string(buf);
+      };
       std::printf(
-          "| %s | %.4g | %.4g | %.4g | %d/%d (%.1f%%) | %.3f | %s |\n",
-          name.c_str(), Median(cost), Percentile(cost, 0.9),
-          cost.empty() ? NAN : *std::max_element(cost.begin(), cost.end()),
+          "| %s | %s | %s | %s | %d/%d (%.1f%%) | %.3f | %s |\n", name.c_str(),
+          cell(Median(cost)).c_str(), cell(Percentile(cost, 0.9)).c_str(),
+          cell(cost.empty() ? NAN : *std::max_element(cost.begin(), cost.end()))
+              .c_str(),
           exact, runs, runs > 0 ? 100.0 * exact / runs : 0.0, Median(time),
           certified.c_str());
       boxes.push_back({name, cost});
