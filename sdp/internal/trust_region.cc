@@ -41,25 +41,36 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
   if (stale) model_.Project(x, &z_);
   double z_r = z_.dot(r_);
   double d_pd = z_r, e_pd = 0.0, e_pe = 0.0;
-  dlt_ = -z_;
+  // The first kMaxReplaySteps directions and their Hessian products are
+  // computed in place in the replay record (no copies), later ones in
+  // dlt_ / hd_; the same arithmetic either way.
+  // Reserved, so that growing the record never moves the slot `dlt` and
+  // `hd` refer to.
+  cg_d_.reserve(kMaxReplaySteps);
+  cg_hd_.reserve(kMaxReplaySteps);
+  const auto direction = [&](int cg) -> Eigen::VectorXd& {
+    if (cg >= kMaxReplaySteps) return dlt_;
+    while (static_cast<int>(cg_d_.size()) <= cg) {
+      cg_d_.emplace_back();
+      cg_hd_.emplace_back();
+    }
+    return cg_d_[cg];
+  };
+  direction(0) = -z_;
   const int max_cg = std::min(nv, 500);
   const double rad2 = radius_ * radius_;
   cg_steps_.clear();
   replay_valid_ = true;
   replay_radius_ = radius_;
   for (int cg = 0; cg < max_cg; ++cg) {
-    hessian_.Apply(dlt_, &hd_);
+    Eigen::VectorXd& dlt = direction(cg);
+    Eigen::VectorXd& hd = cg < kMaxReplaySteps ? cg_hd_[cg] : hd_;
+    hessian_.Apply(dlt, &hd);
     ++cg_iterations_;
-    const double kappa = dlt_.dot(hd_);
+    const double kappa = dlt.dot(hd);
     const double alpha = z_r / kappa;
     const double e_pe_new = e_pe + 2.0 * alpha * e_pd + alpha * alpha * d_pd;
     if (cg < kMaxReplaySteps) {
-      if (static_cast<int>(cg_d_.size()) <= cg) {
-        cg_d_.emplace_back();
-        cg_hd_.emplace_back();
-      }
-      cg_d_[cg] = dlt_;
-      cg_hd_[cg] = hd_;
       cg_steps_.push_back({kappa, alpha, e_pe, e_pd, d_pd});
     } else {
       replay_valid_ = false;
@@ -67,14 +78,14 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
     if (kappa <= 0.0 || e_pe_new >= rad2) {
       const double tau =
           (-e_pd + std::sqrt(e_pd * e_pd + d_pd * (rad2 - e_pe))) / d_pd;
-      *eta += tau * dlt_;
-      *heta += tau * hd_;
+      *eta += tau * dlt;
+      *heta += tau * hd;
       return e_pe + 2.0 * tau * e_pd + tau * tau * d_pd;
     }
     e_pe = e_pe_new;
-    *eta += alpha * dlt_;
-    *heta += alpha * hd_;
-    r_ += alpha * hd_;
+    *eta += alpha * dlt;
+    *heta += alpha * hd;
+    r_ += alpha * hd;
     if (r_.norm() <= r0 * target) break;
     preconditioner_.Apply(r_, &z_);
     ++preconditioner_applies_;
@@ -82,7 +93,8 @@ double TrustRegionSolver::TruncatedPcg(const Eigen::VectorXd& x,
     const double z_r_old = z_r;
     z_r = z_.dot(r_);
     const double beta = z_r / z_r_old;
-    dlt_ = -z_ + beta * dlt_;
+    // In place past the record (as before), else into the next slot.
+    direction(cg + 1) = -z_ + beta * dlt;
     e_pd = beta * (e_pd + alpha * d_pd);
     d_pd = z_r + beta * beta * d_pd;
   }
