@@ -123,9 +123,9 @@ std::vector<double>& PositionScratch(const Block& b) {
 }
 
 // The scatter over the visited positions as one gather per row.
-void GatherRows(const Block& b, const double* c2, const double* z, double* o) {
-  internal::GatherRows(b.inc_start, b.inc_pos, b.inc_partner, c2, z, o, b.n,
-                       b.rank);
+void GatherBlockRows(const Block& b, const double* c2, const double* z,
+                     double* o) {
+  GatherRows(b.inc_start, b.inc_pos, b.inc_partner, c2, z, o, b.n, b.rank);
 }
 
 }  // namespace
@@ -150,7 +150,7 @@ void Model::Backward(const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
       const int np = static_cast<int>(b.prow.size());
       for (int p = 0; p < np; ++p) coef(p, b.pc[p]);
     }
-    GatherRows(b, c2.data(), Yk.data(), Gk.data());
+    GatherBlockRows(b, c2.data(), Yk.data(), Gk.data());
   }
 }
 
@@ -188,7 +188,7 @@ void Model::ApplyCoefficients(const std::vector<std::vector<double>>& coef,
       const int np = static_cast<int>(b.prow.size());
       for (int p = 0; p < np; ++p) c2[p] = 2.0 * coef[k][p];
     }
-    GatherRows(b, c2.data(), Zk.data(), Ok.data());
+    GatherBlockRows(b, c2.data(), Zk.data(), Ok.data());
   }
 }
 
@@ -246,7 +246,7 @@ void Model::ApplyConstraints(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
       const int np = static_cast<int>(b.prow.size());
       for (int p = 0; p < np; ++p) coef(p);
     }
-    GatherRows(b, c2.data(), Yk.data(), Ok.data());
+    GatherBlockRows(b, c2.data(), Yk.data(), Ok.data());
   }
 }
 

@@ -39,11 +39,14 @@ file(WRITE ${_dir}/infeasible.dat-s
 # Line 5 has a column index that is not a number.
 file(WRITE ${_dir}/bad_line5.dat-s "1\n1\n2\n1.0\n0 1 1 x 1.0\n")
 
-# sdp_tool_test(NAME TOOL t EXPECT ok|fail ARGS a|b REGEX r)
+# sdp_tool_test(NAME TOOL target | PROGRAM path EXPECT ok|fail ARGS a|b REGEX r)
 function(sdp_tool_test name)
-  cmake_parse_arguments(T "" "TOOL;EXPECT;ARGS;REGEX" "" ${ARGN})
+  cmake_parse_arguments(T "" "TOOL;PROGRAM;EXPECT;ARGS;REGEX" "" ${ARGN})
+  if(T_TOOL)
+    set(T_PROGRAM $<TARGET_FILE:${T_TOOL}>)
+  endif()
   add_test(NAME ${name}
-    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:${T_TOOL}> "-DARGS=${T_ARGS}"
+    COMMAND ${CMAKE_COMMAND} -DTOOL=${T_PROGRAM} "-DARGS=${T_ARGS}"
             -DEXPECT=${T_EXPECT} "-DREGEX=${T_REGEX}"
             -P ${CMAKE_CURRENT_FUNCTION_LIST_FILE})
   set_tests_properties(${name} PROPERTIES TIMEOUT 60)
@@ -59,10 +62,8 @@ sdp_tool_test(sdp_tool.InfeasibleFileIsProvenInfeasible TOOL sdp_tool
 # The external solver's verdict on the same file (skipped without csdp).
 find_program(CERES_IK_CSDP csdp)
 if(CERES_IK_CSDP)
-  add_test(NAME sdp_tool.InfeasibleFileCsdpAgrees
-    COMMAND ${CMAKE_COMMAND} -DTOOL=${CERES_IK_CSDP}
-            "-DARGS=${_dir}/infeasible.dat-s" -DEXPECT=fail
-            "-DREGEX=primal infeasible" -P ${CMAKE_CURRENT_LIST_FILE})
+  sdp_tool_test(sdp_tool.InfeasibleFileCsdpAgrees PROGRAM ${CERES_IK_CSDP}
+    EXPECT fail ARGS "${_dir}/infeasible.dat-s" REGEX "primal infeasible")
 endif()
 sdp_tool_test(sdp_tool.MalformedFileNamesTheLine TOOL sdp_tool EXPECT fail
   ARGS "${_dir}/bad_line5.dat-s" REGEX "bad_line5.dat-s:5: ")
