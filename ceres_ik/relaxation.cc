@@ -4,6 +4,7 @@
 
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "ceres_ik/tie_break.h"
 #include "sdp/internal/logging.h"
 
 namespace ceres_ik {
@@ -119,51 +120,10 @@ bool Relaxation::Build(const Skeleton& skeleton,
   const int num_dofs = skeleton.num_dofs();
 
   // ---- Tie-break: DOFs that no observed position depends on. -----------
-  // Reverse frame order, so a DOF fixed below counts as a constant rotation
-  // in the test of the DOFs above it.
-  out.fixed_dof_.assign(num_dofs, false);
-  out.fixed_value_.assign(num_dofs, 0.0);
-  for (int d = num_dofs - 1; d >= 0; --d) {
-    const DofInfo& info = skeleton.dof(d);
-    const OneDofFrame& frame = skeleton.frame(info.frame);
-    bool flat = true;
-    for (const JointObservation& o : observations.joints) {
-      const std::vector<int>& chain = skeleton.position_chain(o.joint);
-      size_t i = 0;
-      while (i < chain.size() && chain[i] != info.frame) ++i;
-      if (i + 1 >= chain.size()) continue;  // Not moved by this DOF.
-      // w: the observed joint relative to this joint, in the frame after
-      // this DOF's rotation, if no varying DOF lies in between.
-      Eigen::Vector3d w = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-      bool constant = true;
-      for (size_t k = i + 1; k < chain.size(); ++k) {
-        const OneDofFrame& next = skeleton.frame(chain[k]);
-        w += rotation * next.offset;
-        if (k + 1 == chain.size()) break;
-        rotation = rotation * next.parent_R_rest;
-        if (next.dof >= 0) {
-          if (!out.fixed_dof_[next.dof]) {
-            constant = false;
-            break;
-          }
-          const double m = out.fixed_value_[next.dof];
-          rotation = rotation *
-                     AxisRotation<double>(next.axis, std::cos(m), std::sin(m));
-        }
-      }
-      if (!constant ||
-          frame.axis.cross(w).norm() >
-              options.axis_alignment_tolerance * std::max(1.0, w.norm())) {
-        flat = false;
-        break;
-      }
-    }
-    if (flat) {
-      out.fixed_dof_[d] = true;
-      out.fixed_value_[d] = 0.5 * (info.lower + info.upper);
-    }
-  }
+  const TieBreak tie_break = FixUnobservableDofs(
+      skeleton, observations, options.axis_alignment_tolerance);
+  out.fixed_dof_ = tie_break.fixed;
+  out.fixed_value_ = tie_break.value;
 
   // ---- Rotation variables and the frames' constant offsets. -----------
   out.variable_of_frame_.assign(num_frames, -1);

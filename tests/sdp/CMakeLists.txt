@@ -11,4 +11,5 @@ ceres_ik_test(sdp_sparse_solve_test SOURCES sparse_solve_test.cc LIBS CeresIk::s
 ceres_ik_test(sdp_row_axpy_test SOURCES row_axpy_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_infeasibility_test SOURCES infeasibility_test.cc LIBS CeresIk::sdp)
 ceres_ik_test(sdp_dense_cholesky_test SOURCES dense_cholesky_test.cc LIBS CeresIk::sdp)
+ceres_ik_test(sdp_presolve_test SOURCES presolve_test.cc LIBS CeresIk::sdp)
 include(${CMAKE_CURRENT_SOURCE_DIR}/sdp_tool_tests.cmake)
