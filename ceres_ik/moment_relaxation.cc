@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "Eigen/SVD"
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
 #include "ceres_ik/rounding.h"
@@ -517,10 +518,7 @@ sdp::Solution MomentRelaxation::Lift(const Pose& pose) const {
   return solution;
 }
 
-Pose MomentRelaxation::FirstMomentPose(const sdp::Solution& solution) const {
-  const Eigen::MatrixXd& y = solution.factors[kMomentBlock];
-  const double x00 = y.row(0).squaredNorm();
-  const Eigen::VectorXd first = y * y.row(0).transpose() / x00;
+Pose MomentRelaxation::PoseFromMoments(const Eigen::VectorXd& first) const {
   Eigen::Matrix3d root;
   for (int i = 0; i < 3; ++i) {
     for (int k = 0; k < 3; ++k) root(i, k) = first[1 + i + 3 * k];
@@ -536,6 +534,36 @@ Pose MomentRelaxation::FirstMomentPose(const sdp::Solution& solution) const {
   WrapPoseIntoLimits(*skeleton_, &pose);
   pose.world_t_root = OptimalRootTranslation(pose);
   return pose;
+}
+
+Pose MomentRelaxation::FirstMomentPose(const sdp::Solution& solution) const {
+  // X_0j = <Y_0, Y_j> / X_00 (X_00 = 1 on the manifold).
+  const Eigen::MatrixXd& y = solution.factors[kMomentBlock];
+  const double x00 = y.row(0).squaredNorm();
+  return PoseFromMoments(y * y.row(0).transpose() / x00);
+}
+
+bool MomentRelaxation::EigenvectorPose(const sdp::Solution& solution,
+                                       Pose* pose) const {
+  const Eigen::MatrixXd& y = solution.factors[kMomentBlock];
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(y, Eigen::ComputeThinU);
+  const Eigen::VectorXd u = svd.matrixU().col(0);
+  if (!(std::fabs(u[0]) > 1e-12)) return false;
+  *pose = PoseFromMoments(u / u[0]);
+  return true;
+}
+
+std::vector<RoundedPose> MomentRelaxation::Round(
+    const sdp::Solution& solution) const {
+  std::vector<RoundedPose> out;
+  RoundedPose first;
+  first.method = RoundingMethod::kFirstMoments;
+  first.pose = FirstMomentPose(solution);
+  out.push_back(first);
+  RoundedPose leading;
+  leading.method = RoundingMethod::kEigenvector;
+  if (EigenvectorPose(solution, &leading.pose)) out.push_back(leading);
+  return out;
 }
 
 Eigen::Vector3d MomentRelaxation::OptimalRootTranslation(

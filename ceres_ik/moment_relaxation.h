@@ -59,6 +59,7 @@
 #include <vector>
 
 #include "Eigen/Core"
+#include "ceres_ik/ik_relaxation.h"
 #include "ceres_ik/internal/quadratic_form.h"
 #include "ceres_ik/observations.h"
 #include "ceres_ik/pose.h"
@@ -79,12 +80,15 @@ bool LimitProductsFromString(const std::string& text, LimitProducts* products);
 
 struct MomentRelaxationOptions {
   // The families beyond the base (O1, U, K1, LIM), each redundant for the
-  // poses but tightening the relaxation (docs/sdp_ik.md Sec. 8).
-  bool row_orthonormality = true;  // O2
-  bool handedness = true;          // H
-  bool relative_rotation = true;   // K2
-  bool parent_from_child = true;   // K3
-  LimitProducts limit_products = LimitProducts::kAll;
+  // poses (so the bound stays a bound) but tightening the relaxation or
+  // easing its solve; the default is the set measured tight and fastest for
+  // sdp/ (docs/sdp_ik.md Sec. 8.3): K3 changed no certificate, and the
+  // LIMX slacks keep the augmented Lagrangian from converging.
+  bool row_orthonormality = true;                       // O2
+  bool handedness = true;                               // H
+  bool relative_rotation = true;                        // K2
+  bool parent_from_child = false;                       // K3
+  LimitProducts limit_products = LimitProducts::kNone;  // LIMX
   // Lengths are divided by this in the SDP (mm, > 0); 0 = the skeleton's
   // reach (largest rest-pose distance of a joint from the root).
   double length_scale_mm = 0.0;
@@ -100,7 +104,7 @@ struct MomentRelaxationOptions {
   bool IsValid(std::string* error) const;
 };
 
-class MomentRelaxation {
+class MomentRelaxation : public IkRelaxation {
  public:
   // The one PSD block, X; the slacks of LIM and LIMX are block 1.
   static constexpr int kMomentBlock = 0;
@@ -113,18 +117,15 @@ class MomentRelaxation {
   // As Relaxation::UpdateObservations: the same joints in the same order
   // (positions and weights may differ) rebuild only the objective. False,
   // unchanged, otherwise.
-  bool UpdateObservations(const Observations& observations);
+  bool UpdateObservations(const Observations& observations) override;
 
-  const sdp::Problem& problem() const { return problem_; }
-  double length_scale_mm() const { return length_scale_mm_; }
-  // SDP objective value -> mm^2 of eq. (4).
-  double ToMm2(double sdp_value) const {
-    return sdp_value * length_scale_mm_ * length_scale_mm_;
-  }
+  RelaxationType type() const override { return RelaxationType::kMoment; }
+  const sdp::Problem& problem() const override { return problem_; }
+  double length_scale_mm() const override { return length_scale_mm_; }
   // Size of X (1 + 9 + 8 per free hinge).
   int size() const { return problem_.block_size(kMomentBlock); }
   int num_hinges() const { return static_cast<int>(hinges_.size()); }
-  int num_fixed_dofs() const;
+  int num_fixed_dofs() const override;
   bool dof_is_fixed(int dof) const { return fixed_dof_[dof]; }
 
   // Rows per family as built and after the dependent ones were removed.
@@ -139,7 +140,7 @@ class MomentRelaxation {
   // when the pose is within the limits, and <C, X> is then f of the pose
   // with the optimal root translation (mm^2 via ToMm2). Factors only (no
   // multipliers).
-  sdp::Solution Lift(const Pose& pose) const;
+  sdp::Solution Lift(const Pose& pose) const override;
   // x of Lift (the moment vector of the pose).
   Eigen::VectorXd MomentVector(const Pose& pose) const;
 
@@ -147,10 +148,15 @@ class MomentRelaxation {
   // to SO(3), each angle atan2(s, c), fixed DOFs at their value, angles
   // wrapped into their limits, the root translation optimal for them.
   Pose FirstMomentPose(const sdp::Solution& solution) const;
+  // The same read-out of X's leading eigenvector scaled to x_0 = 1 (the
+  // nearest rank-one moment matrix), where x_0 != 0.
+  bool EigenvectorPose(const sdp::Solution& solution, Pose* pose) const;
+  // kFirstMoments, then kEigenvector.
+  std::vector<RoundedPose> Round(const sdp::Solution& solution) const override;
 
   // The root translation optimal for the pose's rotations (the closed form
   // eliminated from the objective).
-  Eigen::Vector3d OptimalRootTranslation(const Pose& pose) const;
+  Eigen::Vector3d OptimalRootTranslation(const Pose& pose) const override;
 
  private:
   struct Hinge {
@@ -167,6 +173,8 @@ class MomentRelaxation {
                                                               // i + 3 k.
 
   void SetObjective();
+  // The pose whose moment vector best matches x (x_0 = 1).
+  Pose PoseFromMoments(const Eigen::VectorXd& x) const;
 
   const Skeleton* skeleton_ = nullptr;
   Observations observations_;

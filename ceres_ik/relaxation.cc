@@ -4,6 +4,7 @@
 
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "ceres_ik/rounding.h"
 #include "ceres_ik/tie_break.h"
 #include "sdp/internal/logging.h"
 
@@ -399,6 +400,11 @@ sdp::Solution Relaxation::Lift(const Pose& pose) const {
         Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
   }
   return solution;
+}
+
+std::vector<RoundedPose> Relaxation::Round(
+    const sdp::Solution& solution) const {
+  return RoundSolution(*skeleton_, *this, solution);
 }
 
 Eigen::Vector3d Relaxation::OptimalRootTranslation(const Pose& pose) const {

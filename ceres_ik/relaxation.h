@@ -65,6 +65,7 @@
 #include <vector>
 
 #include "Eigen/Core"
+#include "ceres_ik/ik_relaxation.h"
 #include "ceres_ik/observations.h"
 #include "ceres_ik/pose.h"
 #include "ceres_ik/skeleton.h"
@@ -93,7 +94,7 @@ struct RelaxationOptions {
   bool IsValid(std::string* error) const;
 };
 
-class Relaxation {
+class Relaxation : public IkRelaxation {
  public:
   // Builds the SDP. Observations must be valid for the skeleton.
   static bool Build(const Skeleton& skeleton, const Observations& observations,
@@ -106,17 +107,14 @@ class Relaxation {
   // the length unit stay, so sdp::Solver::Cache can reuse their compiled
   // form. False, the relaxation unchanged, when the joints differ or the
   // observations are invalid: then Build.
-  bool UpdateObservations(const Observations& observations);
+  bool UpdateObservations(const Observations& observations) override;
 
-  const sdp::Problem& problem() const { return problem_; }
+  RelaxationType type() const override { return RelaxationType::kGram; }
+  const sdp::Problem& problem() const override { return problem_; }
   // Block index of the Gram matrix G in problem(); its rows are the factor
   // rows of (R1), not 3 per variable: use VirtualFactor() for rotations.
   static constexpr int kGramBlock = 0;
-  double length_scale_mm() const { return length_scale_mm_; }
-  // SDP objective value -> mm^2 of eq. (4).
-  double ToMm2(double sdp_value) const {
-    return sdp_value * length_scale_mm_ * length_scale_mm_;
-  }
+  double length_scale_mm() const override { return length_scale_mm_; }
 
   // Rotation variables: 0 = world (gauge), 1 = root, then the free DOF
   // frames. Frame f's world rotation is world_R_{variable(f)} * constant(f).
@@ -128,7 +126,7 @@ class Relaxation {
   // DOFs fixed by the tie-break, and their value (rad).
   bool dof_is_fixed(int dof) const { return fixed_dof_[dof]; }
   double fixed_value(int dof) const { return fixed_value_[dof]; }
-  int num_fixed_dofs() const;
+  int num_fixed_dofs() const override;
 
   // The virtual factor: 3 rows per variable (3 * num_variables() x r),
   // Y_v = T_v Y, so that its Gram matrix has the blocks G_{u,v} named in
@@ -155,12 +153,14 @@ class Relaxation {
   // feasible when the pose is within the limits, and <C, X> is then f of the
   // pose with the optimal root translation. A warm start for tracking, and
   // the tests' ground truth.
-  sdp::Solution Lift(const Pose& pose) const;
+  sdp::Solution Lift(const Pose& pose) const override;
+  // RoundSolution (rounding.h): kHinge, kGlobal, kRank3.
+  std::vector<RoundedPose> Round(const sdp::Solution& solution) const override;
 
   // The root translation that is optimal for given rotations (the closed
   // form eliminated in (R5)): t = sum_j w_j (y_j - A_j) / sum_j w_j, from
   // the pose's angles and root rotation.
-  Eigen::Vector3d OptimalRootTranslation(const Pose& pose) const;
+  Eigen::Vector3d OptimalRootTranslation(const Pose& pose) const override;
 
  private:
   // (R5): Q = sum_j w_j z_j z_j^T from observations_ and observed_u_.

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "Eigen/SVD"
+#include "ceres_ik/internal/enum_names.h"
 
 namespace ceres_ik {
 namespace {
@@ -49,10 +50,27 @@ const char* RoundingMethodToString(RoundingMethod method) {
       return "global";
     case RoundingMethod::kRank3:
       return "rank3";
+    case RoundingMethod::kFirstMoments:
+      return "first_moments";
+    case RoundingMethod::kEigenvector:
+      return "eigenvector";
     case RoundingMethod::kRandomStart:
       return "random_start";
   }
   return "unknown";
+}
+
+constexpr internal::EnumName<RelaxationType> kRelaxationTypeNames[] = {
+    {RelaxationType::kGram, "gram"},
+    {RelaxationType::kMoment, "moment"},
+};
+
+const char* RelaxationTypeToString(RelaxationType type) {
+  return internal::EnumToString(kRelaxationTypeNames, type);
+}
+
+bool RelaxationTypeFromString(const std::string& text, RelaxationType* type) {
+  return internal::EnumFromString(kRelaxationTypeNames, text, type);
 }
 
 Eigen::Matrix3d ProjectToSO3(const Eigen::Matrix3d& m) {

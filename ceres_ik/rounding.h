@@ -19,24 +19,12 @@
 #include <vector>
 
 #include "Eigen/Core"
+#include "ceres_ik/ik_relaxation.h"
 #include "ceres_ik/pose.h"
 #include "ceres_ik/relaxation.h"
 #include "sdp/solver.h"
 
 namespace ceres_ik {
-
-enum class RoundingMethod {
-  kHinge,
-  kGlobal,
-  kRank3,
-  kRandomStart,  // Not a rounding: SdpIkProblem's fallback (see there).
-};
-const char* RoundingMethodToString(RoundingMethod method);
-
-struct RoundedPose {
-  RoundingMethod method = RoundingMethod::kHinge;
-  Pose pose;
-};
 
 // The nearest rotation (Frobenius) with determinant +1.
 Eigen::Matrix3d ProjectToSO3(const Eigen::Matrix3d& m);

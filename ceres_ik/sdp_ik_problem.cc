@@ -74,11 +74,28 @@ SdpIkProblem::Options::Options() {
   // certificate there (a dense eigensolver) was 15% of a noise-free hand
   // solve and its bound, after 4-16 inner iterations, far below 0.
   sdp.certify_after_callback_stop = false;
+  // The moment relaxation: the same accuracy; no wall-clock limit, so the
+  // answer does not depend on the machine's load. Its SDP (hand: 170 x 170,
+  // ~370 rows) converged in 677 inner iterations on a 2 mm hand
+  // (docs/experiments/2026-12-21-moment-relaxation.md).
+  moment_sdp.feasibility_tolerance = 1e-8;
+  moment_sdp.gap_tolerance = 1e-8;
+  moment_sdp.max_time_seconds = std::numeric_limits<double>::infinity();
+  moment_sdp.max_iterations = 5000;
+  moment_sdp.certify_after_callback_stop = false;
 }
 
 bool SdpIkProblem::Options::IsValid(std::string* error) const {
   if (!relaxation.IsValid(error)) return false;
+  if (!moment_relaxation.IsValid(error)) {
+    *error = "moment_relaxation: " + *error;
+    return false;
+  }
   if (!sdp.IsValid(error)) return false;
+  if (!moment_sdp.IsValid(error)) {
+    *error = "moment_sdp: " + *error;
+    return false;
+  }
   if (!(limit_weight >= 0.0) || !std::isfinite(limit_weight)) {
     *error = "limit_weight must be finite and >= 0";
     return false;
@@ -148,6 +165,32 @@ const char* SdpIkProblem::StatusToString(Status status) {
 
 SdpIkProblem::SdpIkProblem(const Skeleton* skeleton, const Options& options)
     : skeleton_(skeleton), options_(options) {}
+
+const IkRelaxation& SdpIkProblem::relaxation() const {
+  if (options_.relaxation_type == RelaxationType::kMoment) {
+    return moment_relaxation_;
+  }
+  return gram_relaxation_;
+}
+
+IkRelaxation* SdpIkProblem::PrepareRelaxation(const Observations& observations,
+                                              std::string* error) {
+  if (options_.relaxation_type == RelaxationType::kMoment) {
+    if (!moment_relaxation_.UpdateObservations(observations) &&
+        !MomentRelaxation::Build(*skeleton_, observations,
+                                 options_.moment_relaxation,
+                                 &moment_relaxation_, error)) {
+      return nullptr;
+    }
+    return &moment_relaxation_;
+  }
+  if (!gram_relaxation_.UpdateObservations(observations) &&
+      !Relaxation::Build(*skeleton_, observations, options_.relaxation,
+                         &gram_relaxation_, error)) {
+    return nullptr;
+  }
+  return &gram_relaxation_;
+}
 
 double* SdpIkProblem::JointAngles(int joint, Pose* pose) const {
   if (skeleton_->num_dofs_of(joint) == 0) return nullptr;
@@ -373,10 +416,13 @@ class EarlyStopCallback : public sdp::IterationCallback {
 
 }  // namespace
 
-void SdpIkProblem::SolveSdp(const std::vector<int>& early_stop_iterations,
+void SdpIkProblem::SolveSdp(const IkRelaxation& relaxation,
+                            const std::vector<int>& early_stop_iterations,
                             const Checkpoint& checkpoint,
                             sdp::Solution* solution, Summary* summary) {
-  sdp::Solver::Options sdp_options = options_.sdp;
+  sdp::Solver::Options sdp_options =
+      relaxation.type() == RelaxationType::kMoment ? options_.moment_sdp
+                                                   : options_.sdp;
   sdp_options.warm_start = options_.warm_start;
   EarlyStopCallback callback(early_stop_iterations, checkpoint);
   if (!early_stop_iterations.empty()) {
@@ -388,8 +434,8 @@ void SdpIkProblem::SolveSdp(const std::vector<int>& early_stop_iterations,
     sdp_options.callback_inner_interval = std::max(1, interval);
   }
   const Clock::time_point start = Clock::now();
-  sdp::Solver::Solve(sdp_options, relaxation_.problem(), solution,
-                     &summary->sdp_summary, &sdp_cache_);
+  sdp::Solver::Solve(sdp_options, relaxation.problem(), solution,
+                     &summary->sdp_summary, &sdp_cache_[relaxation_index()]);
   summary->sdp_ms = MillisecondsSince(start) - callback.time_ms();
   summary->sdp_early_stop_iterations = callback.stopped_at();
 }
@@ -412,15 +458,15 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   // tracking) changes only its objective; the SDP's cache then reuses the
   // compiled constraints.
   Clock::time_point stage = Clock::now();
-  if (!relaxation_.UpdateObservations(observations) &&
-      !Relaxation::Build(*skeleton_, observations, options_.relaxation,
-                         &relaxation_, &error)) {
+  IkRelaxation* const relaxation = PrepareRelaxation(observations, &error);
+  if (relaxation == nullptr) {
     summary->message = "relaxation: " + error;
     return false;
   }
+  summary->relaxation_type = relaxation->type();
   summary->relaxation_ms = MillisecondsSince(stage);
-  summary->length_scale_mm = relaxation_.length_scale_mm();
-  summary->num_fixed_dofs = relaxation_.num_fixed_dofs();
+  summary->length_scale_mm = relaxation->length_scale_mm();
+  summary->num_fixed_dofs = relaxation->num_fixed_dofs();
 
   // 2. Burer-Monteiro staircase, with early stops: f is a sum of squares, so
   // 0 bounds it below and an exact fit certifies itself. At each of
@@ -429,14 +475,13 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   // 0, the SDP stops there (docs/sdp_ik.md Sec. 3.1).
   summary->lower_bound_mm2 = 0.0;
   Refiner refiner(*skeleton_, observations, options_,
-                  relaxation_.length_scale_mm(), summary);
+                  relaxation->length_scale_mm(), summary);
   const double scale2 =
-      relaxation_.length_scale_mm() * relaxation_.length_scale_mm();
+      relaxation->length_scale_mm() * relaxation->length_scale_mm();
   Random early_random(options_.seed + 1);
   auto checkpoint = [&](const sdp::Solution& iterate, int iterations) {
     Clock::time_point t = Clock::now();
-    const std::vector<RoundedPose> rounded =
-        RoundSolution(*skeleton_, relaxation_, iterate);
+    const std::vector<RoundedPose> rounded = relaxation->Round(iterate);
     const size_t first = summary->candidates.size();
     const std::vector<size_t> order = AddRoundedCandidates(
         *skeleton_, observations, rounded, iterations, summary);
@@ -471,7 +516,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                                    &early_random, &redrawn)) {
         break;
       }
-      redrawn.world_t_root = relaxation_.OptimalRootTranslation(redrawn);
+      redrawn.world_t_root = relaxation->OptimalRootTranslation(redrawn);
       Candidate candidate;
       candidate.method = RoundingMethod::kRandomStart;
       candidate.sdp_iterations = iterations;
@@ -483,8 +528,10 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
     return refiner.BestWithinGap(1e-3);
   };
   sdp::Solution solution;
-  if (options_.warm_start) solution = warm_start_;
-  SolveSdp(refine ? options_.early_stop_iterations : std::vector<int>(),
+  sdp::Solution& warm_start = warm_start_[relaxation_index()];
+  if (options_.warm_start) solution = warm_start;
+  SolveSdp(*relaxation,
+           refine ? options_.early_stop_iterations : std::vector<int>(),
            checkpoint, &solution, summary);
   summary->sdp_warm_started = summary->sdp_summary.warm_started;
   const bool stopped_early = summary->sdp_early_stop_iterations >= 0;
@@ -494,17 +541,17 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
       summary->sdp_summary.IsSolutionUsable() && !solution.empty();
   std::string sdp_failure;
   if (sdp_usable) {
-    warm_start_ = solution;
+    warm_start = solution;
     summary->sdp_objective = summary->sdp_summary.primal_objective;
   } else {
-    warm_start_ = sdp::Solution();
+    warm_start = sdp::Solution();
     sdp_failure = "SDP solver failed (" + summary->sdp_summary.message + ")";
   }
   const double dual_bound = summary->sdp_summary.dual_bound;
   // f >= 0 is a lower bound too: an exact fit is certified even where the
   // SDP gave no (or a weak) bound.
   summary->sdp_lower_bound_mm2 = sdp_usable && std::isfinite(dual_bound)
-                                     ? relaxation_.ToMm2(dual_bound)
+                                     ? relaxation->ToMm2(dual_bound)
                                      : -std::numeric_limits<double>::infinity();
   summary->lower_bound_mm2 = std::max(0.0, summary->sdp_lower_bound_mm2);
 
@@ -515,7 +562,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
   std::vector<size_t> order;
   const size_t first_final = summary->candidates.size();
   if (sdp_usable && !stopped_early) {
-    rounded = RoundSolution(*skeleton_, relaxation_, solution);
+    rounded = relaxation->Round(solution);
     order =
         AddRoundedCandidates(*skeleton_, observations, rounded,
                              summary->sdp_summary.inner_iterations, summary);
@@ -588,7 +635,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
       Pose start;
       if (kind == 0 && RedrawJointNearWorstFit(*skeleton_, observations, best,
                                                k / 3, &random, &start)) {
-        start.world_t_root = relaxation_.OptimalRootTranslation(start);
+        start.world_t_root = relaxation->OptimalRootTranslation(start);
       } else if (kind == 1) {
         start = best;
         for (int d = 0; d < skeleton_->num_dofs(); ++d) {
@@ -599,7 +646,7 @@ bool SdpIkProblem::Run(const Observations& observations, bool refine,
                        start.angles[d] + options_.fallback_perturbation_rad *
                                              random.Normal()));
         }
-        start.world_t_root = relaxation_.OptimalRootTranslation(start);
+        start.world_t_root = relaxation->OptimalRootTranslation(start);
       } else {
         start = RandomStart(*skeleton_, observations, &random);
       }
@@ -691,6 +738,8 @@ std::string SdpIkProblem::Summary::FullReport() const {
   out << "SDP-IK report\n";
   out << "  status                 " << StatusToString(status) << "\n";
   out << "  message                " << message << "\n";
+  out << "  relaxation             " << RelaxationTypeToString(relaxation_type)
+      << "\n";
   out << "  cost (15)              " << cost_mm << " mm\n";
   out << "  objective f (4)        " << objective_f_mm2 << " mm^2\n";
   out << "  lower bound d          " << lower_bound_mm2 << " mm^2\n";

@@ -3,10 +3,12 @@
 // bottom:
 //
 //   skeleton + observations
-//     -> Relaxation::Build          (relaxation.h: one Gram matrix, (R1)-(R5))
+//     -> relaxation                 (Options::relaxation_type: the Gram
+//                                    matrix of relaxation.h, or the moments
+//                                    of moment_relaxation.h; ik_relaxation.h)
 //     -> sdp::Solver::Solve         (Burer-Monteiro + Riemannian staircase)
 //     -> certificate                (rigorous lower bound d on min f)
-//     -> RoundSolution              (rounding.h: several candidates)
+//     -> IkRelaxation::Round        (several candidates)
 //     -> Ceres refinement           (ik_problem.h, hard limits)
 //     -> Pose + Summary             (f, d, gap f - d, certified or not)
 //
@@ -37,6 +39,8 @@
 
 #include "ceres/ceres.h"
 #include "ceres_ik/ik_problem.h"
+#include "ceres_ik/ik_relaxation.h"
+#include "ceres_ik/moment_relaxation.h"
 #include "ceres_ik/observations.h"
 #include "ceres_ik/pose.h"
 #include "ceres_ik/relaxation.h"
@@ -50,10 +54,20 @@ class SdpIkProblem {
  public:
   struct Options {
     Options();
-    RelaxationOptions relaxation;
-    // The Burer-Monteiro solver; the constructor sets tolerances suited to
-    // IK (see docs/sdp_ik.md).
+    // Which relaxation the SDP stage solves: kGram (one Gram matrix of the
+    // rotations' rows; exact fits stop after a few iterations; rarely tight
+    // on inexact data) or kMoment (degree-2 moments; tight on most noisy
+    // hands, its SDP about 10x larger and slow to solve today, docs/sdp_ik.md
+    // Sec. 8).
+    RelaxationType relaxation_type = RelaxationType::kGram;
+    RelaxationOptions relaxation;               // kGram
+    MomentRelaxationOptions moment_relaxation;  // kMoment
+    // The Burer-Monteiro solver for kGram; the constructor sets tolerances
+    // suited to IK (see docs/sdp_ik.md).
     sdp::Solver::Options sdp;
+    // ... and for kMoment: the same tolerances, limited by work (inner
+    // iterations), not by time.
+    sdp::Solver::Options moment_sdp;
     // Warm-start the SDP from the previous Solve (same skeleton and
     // observed joints).
     bool warm_start = true;
@@ -160,6 +174,7 @@ class SdpIkProblem {
     // (lengths / length_scale_mm), and that scale.
     double sdp_objective = 0.0;
     double length_scale_mm = 1.0;
+    RelaxationType relaxation_type = RelaxationType::kGram;
     // Largest limit violation of the returned pose (rad; 0 by construction).
     double max_limit_violation_rad = 0.0;
     int num_fixed_dofs = 0;  // Tie-break (relaxation.h).
@@ -202,11 +217,14 @@ class SdpIkProblem {
   // joint without DOF), for residuals users add on top.
   double* JointAngles(int joint, Pose* pose) const;
 
-  // The relaxation of the last Solve / AddToProblem (for export).
-  const Relaxation& relaxation() const { return relaxation_; }
+  // The relaxation of the last Solve / AddToProblem (for export): the one
+  // options().relaxation_type names.
+  const IkRelaxation& relaxation() const;
   const Options& options() const { return options_; }
   // Forget the warm start.
-  void ResetWarmStart() { warm_start_ = sdp::Solution(); }
+  void ResetWarmStart() {
+    for (sdp::Solution& w : warm_start_) w = sdp::Solution();
+  }
 
  private:
   // Rounds and refines an SDP iterate after `iterations` inner iterations;
@@ -221,17 +239,28 @@ class SdpIkProblem {
   // `early_stop_iterations` inner iterations; true stops the SDP there
   // (kUserSuccess). Fills sdp_summary, sdp_ms (without the checkpoints'
   // time) and sdp_early_stop_iterations.
-  void SolveSdp(const std::vector<int>& early_stop_iterations,
+  void SolveSdp(const IkRelaxation& relaxation,
+                const std::vector<int>& early_stop_iterations,
                 const Checkpoint& checkpoint, sdp::Solution* solution,
                 Summary* summary);
 
+  // The relaxation of options_.relaxation_type, built or updated for
+  // `observations`; nullptr with *error set when it cannot be built.
+  IkRelaxation* PrepareRelaxation(const Observations& observations,
+                                  std::string* error);
+  int relaxation_index() const {
+    return options_.relaxation_type == RelaxationType::kMoment ? 1 : 0;
+  }
+
   const Skeleton* skeleton_;
   Options options_;
-  Relaxation relaxation_;
-  sdp::Solution warm_start_;
-  // The compiled constraints of relaxation_ (caller-owned scratch of
-  // sdp::Solver, kept across solves of the same observed joints).
-  sdp::Solver::Cache sdp_cache_;
+  Relaxation gram_relaxation_;
+  MomentRelaxation moment_relaxation_;
+  // Per relaxation (index relaxation_index()): the warm start and the
+  // compiled constraints (caller-owned scratch of sdp::Solver, kept across
+  // solves of the same observed joints).
+  sdp::Solution warm_start_[2];
+  sdp::Solver::Cache sdp_cache_[2];
 };
 
 }  // namespace ceres_ik

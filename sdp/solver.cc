@@ -423,9 +423,14 @@ bool SolveRun::Compile() {
   summary_->num_manifold_constraints = model_.num_manifold_constraints();
   num_blocks_ = problem_.num_blocks();
   num_constraints_ = problem_.num_constraints();
+  // A limit of a century or more means none: converting it to the clock's
+  // nanoseconds would overflow (from ~292 years on) into a past deadline.
+  constexpr double kNoTimeLimitSeconds = 3.2e9;
   deadline_ =
-      t0_ + std::chrono::duration_cast<Clock::duration>(
-                std::chrono::duration<double>(options_.max_time_seconds));
+      options_.max_time_seconds >= kNoTimeLimitSeconds
+          ? Clock::time_point::max()
+          : t0_ + std::chrono::duration_cast<Clock::duration>(
+                      std::chrono::duration<double>(options_.max_time_seconds));
   return true;
 }
 

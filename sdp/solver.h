@@ -166,7 +166,8 @@ class Solver {
     int max_outer_iterations = 200;
     // Total inner iterations over the whole solve.
     int max_iterations = 200000;
-    // Wall-clock limit in seconds.
+    // Wall-clock limit in seconds (> 0); 3.2e9 (a century) or more, e.g.
+    // std::numeric_limits<double>::infinity(), is no limit.
     double max_time_seconds = 60.0;
     // Initial rank of every PSD block; 0 = automatic: p + 2 for a block
     // whose rows are all in identity groups (a Stiefel product, p the

@@ -8,6 +8,15 @@
 
 #include "gflags/gflags.h"
 
+DEFINE_string(relaxation, "gram",
+              "sdp_ik: the relaxation the SDP stage solves: gram (small, exact "
+              "fits stop early) or moment (tight on noisy fits, slow; "
+              "docs/sdp_ik.md Sec. 8).");
+DEFINE_string(moment_families, "",
+              "sdp_ik --relaxation=moment: the redundant constraint families "
+              "beyond O1, U, K1, LIM, comma separated from O2, H, K2, K3, "
+              "LIMX (every pair of limited hinges), LIMX_ANCESTORS; 'none' "
+              "for the base alone (default: SdpIkProblem's).");
 DEFINE_string(rotation_cuts, "root",
               "sdp_ik: conv(SO(3)) cuts on none, the root or all frames.");
 DEFINE_double(sdp_max_time_s, -1.0,
@@ -43,6 +52,38 @@ bool ApplySdpIkFlags(SdpIkProblem::Options* options, std::string* error) {
              FLAGS_rotation_cuts + "')";
     return false;
   }
+  if (!RelaxationTypeFromString(FLAGS_relaxation, &options->relaxation_type)) {
+    *error =
+        "--relaxation must be gram or moment (got '" + FLAGS_relaxation + "')";
+    return false;
+  }
+  if (!FLAGS_moment_families.empty()) {
+    MomentRelaxationOptions& m = options->moment_relaxation;
+    m.row_orthonormality = m.handedness = false;
+    m.relative_rotation = m.parent_from_child = false;
+    m.limit_products = LimitProducts::kNone;
+    std::stringstream list(FLAGS_moment_families);
+    std::string family;
+    while (std::getline(list, family, ',')) {
+      if (family == "O2") {
+        m.row_orthonormality = true;
+      } else if (family == "H") {
+        m.handedness = true;
+      } else if (family == "K2") {
+        m.relative_rotation = true;
+      } else if (family == "K3") {
+        m.parent_from_child = true;
+      } else if (family == "LIMX") {
+        m.limit_products = LimitProducts::kAll;
+      } else if (family == "LIMX_ANCESTORS") {
+        m.limit_products = LimitProducts::kAncestors;
+      } else if (family != "none" || FLAGS_moment_families != "none") {
+        *error = "--moment_families: unknown family '" + family +
+                 "' (O2, H, K2, K3, LIMX, LIMX_ANCESTORS or none)";
+        return false;
+      }
+    }
+  }
   // -1 (the flags' default) keeps SdpIkProblem's value; anything else must
   // be a valid value, so that a NaN or a negative number is an error
   // instead of silently meaning "the default".
@@ -52,6 +93,7 @@ bool ApplySdpIkFlags(SdpIkProblem::Options* options, std::string* error) {
       return false;
     }
     options->sdp.max_time_seconds = FLAGS_sdp_max_time_s;
+    options->moment_sdp.max_time_seconds = FLAGS_sdp_max_time_s;
   }
   const struct {
     const char* name;
@@ -77,6 +119,9 @@ bool ApplySdpIkFlags(SdpIkProblem::Options* options, std::string* error) {
       return false;
     }
     *c.target = c.value;
+  }
+  if (FLAGS_sdp_max_iterations != -1) {
+    options->moment_sdp.max_iterations = FLAGS_sdp_max_iterations;
   }
   if (FLAGS_sdp_early_stop == "none") {
     options->early_stop_iterations.clear();

@@ -1,5 +1,6 @@
 // The SDP-IK flags shared by ik_tool (single frames and sequences) and
-// ik_bench: --rotation_cuts, --sdp_max_time_s, --sdp_max_iterations,
+// ik_bench: --relaxation, --moment_families, --rotation_cuts, --sdp_max_time_s,
+// --sdp_max_iterations,
 // --sdp_early_stop, --fallback_starts. One definition, so the tools cannot
 // drift apart.
 #ifndef CERES_IK_TOOLS_SDP_IK_FLAGS_H_

@@ -168,6 +168,23 @@ TEST(Solver, LovaszThetaOfKnownGraphs) {
   }
 }
 
+TEST(Solver, InfiniteTimeLimitMeansNone) {
+  // Converting an infinite (or > 292-year) limit to the clock's nanoseconds
+  // overflowed into a deadline in the past: NO_CONVERGENCE before the first
+  // iteration.
+  for (double limit : {std::numeric_limits<double>::infinity(),
+                       std::numeric_limits<double>::max(), 1e12}) {
+    Solver::Options options;
+    options.max_time_seconds = limit;
+    Solution s;
+    Solver::Summary sum;
+    Solver::Solve(options, ThetaProblem(5, Cycle(5)), &s, &sum);
+    EXPECT_EQ(sum.termination_type, TerminationType::kConvergence)
+        << limit << ": " << sum.message;
+    EXPECT_NEAR(sum.primal_objective, std::sqrt(5.0), kObjectiveTolerance);
+  }
+}
+
 TEST(Solver, TraceConstraintGivesMinimumEigenvalue) {
   // min <C, X> s.t. trace X = 1, X >= 0 equals lambda_min(C).
   std::mt19937 rng(5);
