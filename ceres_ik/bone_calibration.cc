@@ -300,8 +300,13 @@ void BoneCalibration::Calibrate(const Options& options,
         for (int d = 0; d < k; ++d) {
           const DofInfo& dof = skeleton.dof(skeleton.first_dof(j) + d);
           // A given initial pose may sit outside; Ceres needs a feasible
-          // start.
-          angles[d] = std::min(std::max(angles[d], dof.lower), dof.upper);
+          // start (the same rotation a turn away first, then clamped).
+          angles[d] = std::min(std::max(EquivalentAngleNearestLimits(
+                                            angles[d], dof.lower, dof.upper),
+                                        dof.lower),
+                               dof.upper);
+          // A bound at +-pi would stop the angle from passing through it.
+          if (IsFullCircle(dof)) continue;
           problem.SetParameterLowerBound(angles, d, dof.lower);
           problem.SetParameterUpperBound(angles, d, dof.upper);
         }
@@ -333,7 +338,10 @@ void BoneCalibration::Calibrate(const Options& options,
   summary->iterations = static_cast<int>(ceres_summary.iterations.size());
   summary->termination_type = ceres_summary.termination_type;
   summary->ceres_report = ceres_summary.BriefReport();
-  for (Pose& p : *poses) p.world_R_root.normalize();
+  for (Pose& p : *poses) {
+    p.world_R_root.normalize();
+    WrapAnglesTowardLimits(skeleton, &p);
+  }
 
   std::vector<double> joint_scales(skeleton.num_joints(), 1.0);
   for (BoneScale& bone : summary->bones) {

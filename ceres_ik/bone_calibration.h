@@ -55,7 +55,9 @@ class BoneCalibration {
     // Offsets at most this long get no scale (mm, >= 0).
     double min_offset_mm = 1e-9;
     // lambda of eq. (16) (mm^2 / rad^2, >= 0), and whether the angles are
-    // also bounded to their limits (as SequenceSolver's tracking is).
+    // bounded to their limits (the default, as SequenceSolver's tracking
+    // is), so the calibrated poses satisfy them exactly; false leaves only
+    // the penalty (eq. 16).
     double limit_weight = 100.0;
     bool hard_limits = true;
     // The joint Ceres solve (Levenberg-Marquardt, sparse normal Cholesky).

@@ -24,9 +24,12 @@ struct IkProblemOptions {
   FkJacobian jacobian = FkJacobian::kAutoDiff;
   // lambda of eq. (16), in mm^2 per rad^2 (positions are mm, angles rad).
   double limit_weight = 100.0;
-  // Also bound every angle to its interval (Ceres' trust-region solvers
-  // honour bounds; line-search solvers reject problems with bounds).
-  bool hard_limits = false;
+  // Bound every angle to its interval (the default): the joint limits are
+  // constraints and a solution satisfies them exactly. Ceres' trust-region
+  // solvers honour bounds; line-search solvers reject problems with bounds.
+  // The angles must start inside (ProjectAnglesIntoLimits). False: the
+  // limits are only the eq. (16) penalty (the paper's baseline).
+  bool hard_limits = true;
 };
 
 // Residual block ids added to the problem, for callers that want to evaluate
@@ -40,8 +43,10 @@ struct IkProblemBlocks {
 // Adds to `problem`: the parameter blocks of `pose` (root translation, root
 // rotation on ceres::EigenQuaternionManifold, one block per joint with DOF),
 // one JointPositionResidual per observation and one JointLimitPenalty per
-// joint with DOF. `skeleton` and `pose` must outlive `problem`; `pose` must
-// have skeleton.num_dofs() angles and `observations` must be valid.
+// joint with DOF, and with options.hard_limits the bounds of every angle
+// whose interval is not a full turn. `skeleton` and `pose` must outlive
+// `problem`; `pose` must have skeleton.num_dofs() angles and `observations`
+// must be valid.
 void AddIkProblem(const Skeleton& skeleton, const Observations& observations,
                   const IkProblemOptions& options, Pose* pose,
                   ceres::Problem* problem, IkProblemBlocks* blocks = nullptr);

@@ -91,16 +91,9 @@ void RunOneStart(const ceres::Solver::Options& ceres_options,
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(ceres_options, problem, &ceres_summary);
   pose->world_R_root.normalize();
-  // Full-circle DOFs are unbounded in the problem: back into their range.
-  for (int d = 0; d < skeleton.num_dofs(); ++d) {
-    const DofInfo& dof = skeleton.dof(d);
-    if (IsFullCircle(dof) && std::isfinite(pose->angles[d])) {
-      double& a = pose->angles[d];
-      a = dof.lower + std::fmod(a - dof.lower, 2.0 * M_PI);
-      if (a < dof.lower) a += 2.0 * M_PI;
-      if (a > dof.upper) a = dof.upper;  // Round-off at the seam.
-    }
-  }
+  // Full-circle DOFs are unbounded, and the penalty's answers may sit a turn
+  // away from their interval: the same rotation, reported inside it.
+  WrapAnglesTowardLimits(skeleton, pose);
   if (!pose->IsValidFor(skeleton)) {
     *pose = initial;
     report->termination_type = ceres::FAILURE;
@@ -111,6 +104,7 @@ void RunOneStart(const ceres::Solver::Options& ceres_options,
   }
   report->iterations = static_cast<int>(ceres_summary.iterations.size());
   report->cost_mm = Cost15(skeleton, observations, *pose);
+  report->max_error_mm = MaxJointError(skeleton, observations, *pose);
   report->time_ms = MillisecondsSince(start);
 }
 
@@ -134,11 +128,14 @@ void FinishSummary(const LocalIkSolver::Options& options,
                    const Pose& pose, LocalIkSolver::Summary* summary) {
   summary->cost_mm = Cost15(skeleton, observations, pose);
   summary->objective_f_mm2 = ObjectiveF(skeleton, observations, pose);
+  summary->max_error_mm = MaxJointError(skeleton, observations, pose);
   summary->max_limit_violation_rad = MaxLimitViolation(skeleton, pose);
+  summary->hard_limits = options.hard_limits;
   summary->exact_fit_tolerance_mm = options.exact_fit_tolerance_mm;
   summary->num_exact_starts = 0;
   for (const LocalIkSolver::StartReport& s : summary->starts) {
-    if (s.cost_mm >= 0.0 && s.cost_mm <= options.exact_fit_tolerance_mm) {
+    if (s.max_error_mm >= 0.0 &&
+        s.max_error_mm <= options.exact_fit_tolerance_mm) {
       ++summary->num_exact_starts;
     }
   }
@@ -164,7 +161,11 @@ bool LocalIkSolver::Options::IsValid(std::string* error) const {
   if (num_starts < 1) return fail("num_starts must be >= 1");
   if (hard_limits && method != LocalMethod::kLevenbergMarquardt &&
       method != LocalMethod::kDogleg) {
-    return fail("hard_limits needs a trust-region method (lm or dogleg)");
+    // Ceres' line-search minimisers take no bounds.
+    return fail(
+        "hard_limits (the default) needs a trust-region method (lm or "
+        "dogleg); line-search methods run with the eq. (16) penalty only "
+        "(hard_limits = false)");
   }
   if (!(exact_fit_tolerance_mm >= 0.0)) {
     return fail("exact_fit_tolerance_mm must be >= 0");
@@ -201,6 +202,8 @@ void LocalIkSolver::Solve(const Options& options, const Skeleton& skeleton,
     summary->message = "invalid initial pose (needs one finite angle per DOF)";
     return;
   }
+  // Ceres rejects a start outside the bounds.
+  if (options.hard_limits) ProjectAnglesIntoLimits(skeleton, pose);
   IkProblemOptions problem_options;
   problem_options.limit_weight = options.limit_weight;
   problem_options.jacobian = options.jacobian;
@@ -274,13 +277,16 @@ bool LocalIkSolver::Summary::IsSolutionUsable() const {
 }
 
 std::string LocalIkSolver::Summary::BriefReport() const {
-  char buffer[256];
-  std::snprintf(buffer, sizeof(buffer),
-                "Local IK: cost %.6g mm, %d start(s), %d exact (<= %g mm), "
-                "best start %d: %d iterations, %s; %.3f ms",
-                cost_mm, num_starts, num_exact_starts, exact_fit_tolerance_mm,
-                best_start, iterations,
-                ceres::TerminationTypeToString(termination_type), time_ms);
+  char buffer[384];
+  std::snprintf(
+      buffer, sizeof(buffer),
+      "Local IK: cost %.6g mm, %d start(s), %d exact (max error "
+      "<= %g mm), max error %.4g mm, best start %d: %d iterations, "
+      "%s; %.3f ms; limits %s",
+      cost_mm, num_starts, num_exact_starts, exact_fit_tolerance_mm,
+      max_error_mm, best_start, iterations,
+      ceres::TerminationTypeToString(termination_type), time_ms,
+      hard_limits ? "as bounds" : "as the eq. (16) penalty (may be violated)");
   return buffer;
 }
 
@@ -289,6 +295,10 @@ std::string LocalIkSolver::Summary::FullReport() const {
   out << "Local IK report\n";
   out << "  cost (15)              " << cost_mm << " mm\n";
   out << "  objective f (4)        " << objective_f_mm2 << " mm^2\n";
+  out << "  limits                 "
+      << (hard_limits ? "bounds (constraints)" : "eq. (16) penalty only")
+      << "\n";
+  out << "  max per-joint error    " << max_error_mm << " mm\n";
   out << "  max limit violation    " << max_limit_violation_rad << " rad\n";
   out << "  starts                 " << num_starts << " (" << num_exact_starts
       << " exact, <= " << exact_fit_tolerance_mm << " mm)\n";

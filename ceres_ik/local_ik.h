@@ -43,11 +43,16 @@ class LocalIkSolver {
     LocalMethod method = LocalMethod::kLevenbergMarquardt;
     // Jacobian of the FK residual (same values; analytic is faster).
     FkJacobian jacobian = FkJacobian::kAnalytic;
-    // lambda of eq. (16), mm^2 / rad^2; the paper fixes 100. >= 0.
+    // lambda of eq. (16), mm^2 / rad^2; the paper fixes 100. >= 0. Inside
+    // the limits the penalty is 0, so with hard_limits it has no effect.
     double limit_weight = 100.0;
-    // Also bound every angle to its interval (trust-region methods only), so
-    // the result satisfies the limits exactly: SDP-IK's refinement.
-    bool hard_limits = false;
+    // The joint limits are constraints (true, the default): every angle is
+    // bounded to its interval (Ceres' bounds; trust-region methods only), a
+    // start outside is first moved in (ProjectAnglesIntoLimits), and the
+    // result satisfies the limits exactly. False: only the eq. (16) penalty,
+    // the paper's local baseline (Sec. 5.1), whose answers may leave the
+    // limits where that lowers f: their cost is then not a valid pose's.
+    bool hard_limits = true;
     // Per start. > 0.
     int max_iterations = 200;
     // Per start, seconds; the paper allowed 30 s. > 0.
@@ -59,7 +64,8 @@ class LocalIkSolver {
     // SolveFromRandomStarts: number of random starts (>= 1) and their seed.
     int num_starts = 1;
     uint64_t seed = 0;
-    // A start whose cost (15) is <= this counts as an exact fit (mm, >= 0).
+    // A start whose largest per-joint error ||x_j - y_j|| is <= this counts
+    // as an exact fit (mm, >= 0): every target, not the RMS cost (15).
     double exact_fit_tolerance_mm = 0.01;
 
     bool IsValid(std::string* error) const;
@@ -68,6 +74,8 @@ class LocalIkSolver {
   // One start of a multi-start run.
   struct StartReport {
     double cost_mm = -1.0;  // Eq. (15) at the end of this start.
+    // Largest ||x_j - y_j|| over the observed joints (mm).
+    double max_error_mm = -1.0;
     int iterations = 0;
     double time_ms = 0.0;
     ceres::TerminationType termination_type = ceres::FAILURE;
@@ -78,9 +86,13 @@ class LocalIkSolver {
     double cost_mm = -1.0;
     // Eq. (4) weighted, mm^2.
     double objective_f_mm2 = -1.0;
-    // Largest limit violation of the returned pose (rad); eq. (16) allows
-    // small violations that trade off against the fit.
+    // Largest per-joint error ||x_j - y_j|| of the returned pose (mm).
+    double max_error_mm = -1.0;
+    // Largest limit violation of the returned pose as a rotation
+    // (MaxLimitViolation, rad): 0 with hard_limits; the penalty of eq. (16)
+    // allows violations that trade off against the fit.
     double max_limit_violation_rad = 0.0;
+    bool hard_limits = true;  // The option the solve ran with.
     // Of the best start.
     int iterations = 0;
     ceres::TerminationType termination_type = ceres::FAILURE;
@@ -89,7 +101,8 @@ class LocalIkSolver {
     double time_ms = 0.0;
     int num_starts = 0;
     int best_start = -1;
-    int num_exact_starts = 0;  // Starts with cost <= exact_fit_tolerance_mm.
+    // Starts whose max_error_mm <= exact_fit_tolerance_mm.
+    int num_exact_starts = 0;
     double exact_fit_tolerance_mm = 0.0;
     std::vector<StartReport> starts;
 
@@ -99,9 +112,11 @@ class LocalIkSolver {
     bool IsSolutionUsable() const;
   };
 
-  // Refines `pose` (in/out) from its current value: one start. If the
-  // options or inputs are invalid, or Ceres fails, `pose` is left as given
-  // and summary->message says why.
+  // Refines `pose` (in/out) from its current value: one start (with
+  // hard_limits, first moved into the limits). The returned angles are
+  // wrapped by 2 pi into their intervals where the pose allows it. If the
+  // options or inputs are invalid, `pose` is left as given and
+  // summary->message says why; if Ceres fails, `pose` is the start.
   static void Solve(const Options& options, const Skeleton& skeleton,
                     const Observations& observations, Pose* pose,
                     Summary* summary);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
@@ -63,6 +64,16 @@ double Cost15(const Skeleton& skeleton, const Observations& observations,
   return std::sqrt(ObjectiveF(skeleton, observations, pose) / w);
 }
 
+double MaxJointError(const Skeleton& skeleton, const Observations& observations,
+                     const Pose& pose) {
+  const std::vector<Eigen::Vector3d> x = JointPositions(skeleton, pose);
+  double worst = 0.0;
+  for (const JointObservation& o : observations.joints) {
+    worst = std::max(worst, (o.position - x[o.joint]).norm());
+  }
+  return worst;
+}
+
 namespace {
 double Distance(double theta, double lower, double upper) {
   if (theta < lower) return lower - theta;
@@ -81,13 +92,57 @@ double LimitViolationSquared(const Skeleton& skeleton, const Pose& pose) {
   return sum;
 }
 
-double MaxLimitViolation(const Skeleton& skeleton, const Pose& pose) {
+double EquivalentAngleNearestLimits(double theta, double lower, double upper) {
+  if (!std::isfinite(theta)) return theta;
+  // Inside already: unchanged, not moved by the round-off of fmod.
+  if (theta >= lower && theta <= upper) return theta;
+  const double two_pi = 2.0 * M_PI;
+  // The representative in [lower, lower + 2 pi).
+  double t = lower + std::fmod(theta - lower, two_pi);
+  if (t < lower) t += two_pi;
+  if (t >= lower + two_pi) t -= two_pi;  // fmod round-off.
+  if (t <= upper) return t;
+  // Outside the arc: the end that is nearer going either way round.
+  return (t - upper) <= (lower + two_pi - t) ? t : t - two_pi;
+}
+
+double AngleLimitViolation(double theta, double lower, double upper) {
+  if (!std::isfinite(theta)) return std::numeric_limits<double>::infinity();
+  const double t = EquivalentAngleNearestLimits(theta, lower, upper);
+  return Distance(t, lower, upper);
+}
+
+double MaxLimitViolation(const Skeleton& skeleton, const Pose& pose,
+                         int* worst_dof) {
   double worst = 0.0;
+  if (worst_dof != nullptr) *worst_dof = -1;
   for (int i = 0; i < skeleton.num_dofs(); ++i) {
-    worst = std::max(worst, Distance(pose.angles[i], skeleton.dof(i).lower,
-                                     skeleton.dof(i).upper));
+    const double v = AngleLimitViolation(pose.angles[i], skeleton.dof(i).lower,
+                                         skeleton.dof(i).upper);
+    if (v > worst) {
+      worst = v;
+      if (worst_dof != nullptr) *worst_dof = i;
+    }
   }
   return worst;
+}
+
+void WrapAnglesTowardLimits(const Skeleton& skeleton, Pose* pose) {
+  for (int i = 0; i < skeleton.num_dofs(); ++i) {
+    pose->angles[i] = EquivalentAngleNearestLimits(
+        pose->angles[i], skeleton.dof(i).lower, skeleton.dof(i).upper);
+  }
+}
+
+void ProjectAnglesIntoLimits(const Skeleton& skeleton, Pose* pose) {
+  for (int i = 0; i < skeleton.num_dofs(); ++i) {
+    const DofInfo& dof = skeleton.dof(i);
+    double& a = pose->angles[i];
+    if (!std::isfinite(a)) continue;
+    a = std::min(std::max(EquivalentAngleNearestLimits(a, dof.lower, dof.upper),
+                          dof.lower),
+                 dof.upper);
+  }
 }
 
 namespace {

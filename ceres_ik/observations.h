@@ -60,11 +60,36 @@ double ObjectiveF(const Skeleton& skeleton, const Observations& observations,
                   const Pose& pose);
 double Cost15(const Skeleton& skeleton, const Observations& observations,
               const Pose& pose);
+// The largest per-target error max_j ||y_j - x_j(Theta)|| (mm, unweighted):
+// what a user of robot IK judges; a fit can have a small RMS cost (15)
+// while one target misses.
+double MaxJointError(const Skeleton& skeleton, const Observations& observations,
+                     const Pose& pose);
 
 // Sum over DOFs of dist(theta_i, [lower_i, upper_i])^2 (rad^2), the bracket of
-// eq. (16), and the largest single violation (rad).
+// eq. (16) as the penalty sees it (no 2 pi periodicity).
 double LimitViolationSquared(const Skeleton& skeleton, const Pose& pose);
-double MaxLimitViolation(const Skeleton& skeleton, const Pose& pose);
+
+// How far an angle is from its interval as a rotation (rad): the distance
+// from the nearest theta + 2 pi k to [lower, upper], so theta = -335 deg in
+// [-20, 30] deg (the same rotation as 25 deg) violates nothing. In [0, pi].
+double AngleLimitViolation(double theta, double lower, double upper);
+// The largest AngleLimitViolation over the DOFs of `pose` (rad); `worst_dof`
+// (optional) gets its DOF index, -1 when every angle is inside.
+double MaxLimitViolation(const Skeleton& skeleton, const Pose& pose,
+                         int* worst_dof = nullptr);
+
+// theta + 2 pi k for the integer k that puts it inside [lower, upper] when
+// one does, else nearest the interval: the same rotation, so FK and f do not
+// change (unlike rounding.h's WrapIntoLimits, which clamps what stays out).
+double EquivalentAngleNearestLimits(double theta, double lower, double upper);
+// EquivalentAngleNearestLimits on every angle: the solvers report angles in
+// their intervals wherever the pose allows it.
+void WrapAnglesTowardLimits(const Skeleton& skeleton, Pose* pose);
+// WrapAnglesTowardLimits, then every angle still outside clamped to its
+// interval: a feasible start for a problem with bounds (this one changes
+// the pose where an angle was outside).
+void ProjectAnglesIntoLimits(const Skeleton& skeleton, Pose* pose);
 
 // Which joints a synthetic experiment observes.
 enum class ObservedSet {

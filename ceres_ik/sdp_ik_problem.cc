@@ -165,6 +165,9 @@ bool SdpIkProblem::AddToProblem(const Observations& observations, Pose* pose,
   if (!Run(observations, refine, pose, summary)) return false;
   IkProblemOptions problem_options;
   problem_options.limit_weight = options_.limit_weight;
+  problem_options.hard_limits = options_.add_to_problem_hard_limits;
+  // Ceres rejects a start outside the bounds (Run's pose is inside already).
+  if (problem_options.hard_limits) ProjectAnglesIntoLimits(*skeleton_, pose);
   AddIkProblem(*skeleton_, observations, problem_options, pose, problem,
                blocks);
   return true;

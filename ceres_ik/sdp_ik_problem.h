@@ -21,9 +21,11 @@
 //
 //   (b) inside your own Ceres problem: AddToProblem() runs the SDP and the
 //     rounding, writes the best rounded (and, by default, refined) pose into
-//     `pose`, and adds pose's parameter blocks, the FK residuals and the
-//     limit penalty to your problem; add your own residuals on the same
-//     blocks (JointAngles(), pose->world_t_root.data(), ...) and solve.
+//     `pose`, and adds pose's parameter blocks (angles bounded to their
+//     limits), the FK residuals and the limit penalty to your problem; add
+//     your own residuals on the same blocks (JointAngles(),
+//     pose->world_t_root.data(), ...), solve, and re-check the pose with
+//     EvaluatePose (pose_evaluation.h).
 //
 // The Skeleton is shared and immutable; an SdpIkProblem keeps the previous
 // SDP solution to warm-start the next one (tracking), so use one instance
@@ -95,6 +97,10 @@ class SdpIkProblem {
     // lambda of eq. (16) in the problem AddToProblem builds (mm^2 / rad^2,
     // >= 0; inside the limits the penalty is 0).
     double limit_weight = 100.0;
+    // AddToProblem bounds every angle to its limits (true), so the user's
+    // solve keeps the pose inside them, as SDP-IK's own refinement does and
+    // as its lower bound assumes; false adds only the penalty.
+    bool add_to_problem_hard_limits = true;
     // When the certificate fails (relaxation not tight, or a rounding that
     // refines into a local minimum), also refine up to this many seeded
     // starts, in turn: the best pose so far with one joint near the
@@ -193,7 +199,11 @@ class SdpIkProblem {
 
   // Embedding in a user-owned ceres::Problem (see the file comment). With
   // `refine` false only the SDP and the rounding run (the user's solve does
-  // the refinement). `pose` must outlive `problem`.
+  // the refinement). The angle blocks are bounded to the limits
+  // (Options::add_to_problem_hard_limits), so use a trust-region minimiser.
+  // After the solve, EvaluatePose (pose_evaluation.h) with this `summary`
+  // re-checks the final pose: f, limit violation, and whether the lower
+  // bound still certifies it. `pose` must outlive `problem`.
   bool AddToProblem(const Observations& observations, Pose* pose,
                     ceres::Problem* problem, Summary* summary,
                     bool refine = true, IkProblemBlocks* blocks = nullptr);

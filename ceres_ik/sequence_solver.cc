@@ -146,6 +146,8 @@ void SolveChunk(const SequenceSolver::Options& options,
       }
     }
     if (solved) {
+      report.max_error_mm =
+          MaxJointError(skeleton, frame_observations, report.pose);
       previous = report.pose;
       have_previous = true;
       if (static_cast<int>(recent_costs.size()) <
@@ -190,7 +192,8 @@ void Summarise(const SequenceSolver::Options& options,
       continue;
     }
     costs.push_back(r.cost_mm);
-    if (r.cost_mm <= options.exact_fit_tolerance_mm) ++summary->num_exact;
+    summary->max_error_mm = std::max(summary->max_error_mm, r.max_error_mm);
+    if (r.max_error_mm <= options.exact_fit_tolerance_mm) ++summary->num_exact;
     if (r.status == FrameStatus::kCertified) ++summary->num_certified;
     switch (r.method) {
       case SequenceMethod::kSdpIk:
@@ -222,6 +225,9 @@ void Summarise(const SequenceSolver::Options& options,
     summary->fraction_exact =
         static_cast<double>(summary->num_exact) / summary->num_frames;
     summary->frame_time_median_ms = Median(times);
+    std::vector<double> sorted_times = times;
+    std::sort(sorted_times.begin(), sorted_times.end());
+    summary->frame_time_p90_ms = Quantile(sorted_times, 0.9);
     summary->frame_time_max_ms = *std::max_element(times.begin(), times.end());
   }
   summary->tracking_time_median_ms = Median(tracking_times);
@@ -257,9 +263,8 @@ bool FrameStatusFromString(const std::string& text, FrameStatus* status) {
 }
 
 SequenceSolver::Options::Options() {
-  // Soft limits only (eq. 16): Ceres' projected bounds make LM take ~5x the
-  // iterations on poses with angles at their limits (docs/sequences.md).
-  local.hard_limits = false;
+  // The limits stay constraints (LocalIkSolver's default, hard_limits):
+  // tracked poses are valid poses, as SDP-IK's are.
   local.max_iterations = 50;
   local.num_starts = 1;
 }
@@ -348,15 +353,18 @@ void SequenceSolver::Solve(const Options& options, const Skeleton& skeleton,
 }
 
 std::string SequenceSolver::Summary::BriefReport() const {
-  char buffer[512];
+  char buffer[768];
   std::snprintf(buffer, sizeof(buffer),
                 "Sequence: %d frames (%d SDP-IK, %d tracked, %d reseeded, %d "
-                "failed), cost median %.3g p90 %.3g p99 %.3g max %.3g mm, "
-                "%.1f%% <= %g mm, %.1f frames/s on %d thread(s)",
+                "failed), %d certified, cost median %.3g p90 %.3g p99 %.3g "
+                "max %.3g mm, max per-joint error %.3g mm, %d exact (max "
+                "error <= %g mm), frame time median %.3g p90 %.3g ms, %.1f "
+                "frames/s on %d thread(s)",
                 num_frames, num_sdp_ik, num_tracking, num_reseeded, num_failed,
-                cost_median_mm, cost_p90_mm, cost_p99_mm, cost_max_mm,
-                100.0 * fraction_exact, exact_fit_tolerance_mm,
-                frames_per_second, num_threads);
+                num_certified, cost_median_mm, cost_p90_mm, cost_p99_mm,
+                cost_max_mm, max_error_mm, num_exact, exact_fit_tolerance_mm,
+                frame_time_median_ms, frame_time_p90_ms, frames_per_second,
+                num_threads);
   return buffer;
 }
 
@@ -372,18 +380,20 @@ std::string SequenceSolver::Summary::FullReport() const {
       "  failed               %d\n"
       "  cost (15), mm        mean %.6g, median %.6g, p90 %.6g, p99 %.6g, "
       "max %.6g\n"
-      "  exact fits           %d (%.2f%%) with cost <= %g mm\n"
-      "  frame time, ms       median %.4g (tracked frames %.4g), max %.4g\n"
+      "  max per-joint error  %.6g mm\n"
+      "  exact fits           %d (%.2f%%) with max error <= %g mm\n"
+      "  frame time, ms       median %.4g (tracked frames %.4g), p90 %.4g, "
+      "max %.4g\n"
       "  tracking             %.2f tracked frames/s of solve time\n"
       "  total                %.4g s, %.2f frames/s\n"
       "  message              %s\n",
       num_frames, num_chunks, num_threads, num_sdp_ik, num_tracking,
       num_reseeded, num_reseeds_improved, num_certified, num_failed,
       cost_mean_mm, cost_median_mm, cost_p90_mm, cost_p99_mm, cost_max_mm,
-      num_exact, 100.0 * fraction_exact, exact_fit_tolerance_mm,
-      frame_time_median_ms, tracking_time_median_ms, frame_time_max_ms,
-      tracking_frames_per_second, total_time_s, frames_per_second,
-      message.c_str());
+      max_error_mm, num_exact, 100.0 * fraction_exact, exact_fit_tolerance_mm,
+      frame_time_median_ms, tracking_time_median_ms, frame_time_p90_ms,
+      frame_time_max_ms, tracking_frames_per_second, total_time_s,
+      frames_per_second, message.c_str());
   return buffer;
 }
 

@@ -17,10 +17,10 @@
 //   * the chunk's first frame by SDP-IK (SdpIkProblem, sdp_ik_problem.h):
 //     initialisation-free, certified when the relaxation is tight;
 //   * every other frame by the local solver warm-started from the previous
-//     frame's pose (LocalIkSolver::Solve on eq. (16): the limits are a
-//     penalty, as in the paper's local IK, not bounds; bounds would keep the
-//     pose inside them but make Levenberg-Marquardt ~5x slower where angles
-//     sit at their limits, as clamped motion's do);
+//     frame's pose (LocalIkSolver::Solve with the angles bounded to their
+//     limits by default, so every frame's pose is inside them; with
+//     local.hard_limits = false the limits are only eq. (16)'s penalty, the
+//     paper's local IK, and tracked poses may leave them);
 //   * a warm-started frame whose cost (15) exceeds the reseed threshold
 //
 //       tau = reseed_absolute_mm                   if m <= reseed_absolute_mm
@@ -83,9 +83,9 @@ class SequenceSolver {
  public:
   struct Options {
     Options();
-    // The warm-started tracking solve. The constructor sets hard_limits =
-    // false (see the file comment), max_iterations = 50; num_starts is
-    // unused (only Solve runs).
+    // The warm-started tracking solve. The constructor sets max_iterations
+    // = 50 and keeps hard_limits = true (see the file comment); num_starts
+    // is unused (only Solve runs).
     LocalIkSolver::Options local;
     // SDP-IK (first frame of every chunk, reseeds, sdp_every_frame).
     SdpIkProblem::Options sdp;
@@ -103,8 +103,8 @@ class SequenceSolver {
     int chunk_size = 256;
     // Threads solving chunks in parallel (>= 1). Each solve inside uses one.
     int num_threads = 1;
-    // A frame with cost (15) <= this counts as an exact fit in the summary
-    // (mm, >= 0); the exact-fit criterion is 0.1 mm.
+    // A frame whose largest per-joint error is <= this counts as an exact
+    // fit in the summary (mm, >= 0): every target within it, not the RMS.
     double exact_fit_tolerance_mm = 0.1;
 
     bool IsValid(std::string* error) const;
@@ -115,6 +115,9 @@ class SequenceSolver {
     int frame = 0;  // Index into the observation sequence.
     Pose pose;
     double cost_mm = -1.0;  // Eq. (15) of `pose`; -1 on failure.
+    // Largest ||x_j - y_j|| over the frame's observed joints (mm); -1 on
+    // failure.
+    double max_error_mm = -1.0;
     FrameStatus status = FrameStatus::kFailure;
     SequenceMethod method = SequenceMethod::kSdpIk;
     // The solver whose pose was kept: kSdpIk or kTracking (differs from
@@ -157,11 +160,15 @@ class SequenceSolver {
     double cost_p90_mm = -1.0;
     double cost_p99_mm = -1.0;
     double cost_max_mm = -1.0;
+    // Largest per-joint error over all solved frames (mm); -1 if none.
+    double max_error_mm = -1.0;
     double exact_fit_tolerance_mm = 0.0;
-    int num_exact = 0;            // cost <= exact_fit_tolerance_mm.
+    int num_exact = 0;  // max_error_mm of the frame <= exact_fit_tolerance_mm.
     double fraction_exact = 0.0;  // num_exact / num_frames.
-    // Per-frame wall time (ms): median and max; and of tracked frames only.
+    // Per-frame wall time (ms): median, p90 and max; and of tracked frames
+    // only.
     double frame_time_median_ms = 0.0;
+    double frame_time_p90_ms = 0.0;
     double frame_time_max_ms = 0.0;
     double tracking_time_median_ms = 0.0;
     // Tracked frames per second of solve time (num_tracking over the sum of

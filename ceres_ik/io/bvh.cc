@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -531,9 +532,60 @@ ExportPlan PlanJoint(const Skeleton& skeleton, int j) {
   return plan;
 }
 
-// Z, X, Y angles (rad) with R = Rz(z) Rx(x) Ry(y).
-Eigen::Vector3d EulerZxy(const Eigen::Matrix3d& r) {
-  return r.eulerAngles(2, 0, 1);
+// `angle` + 2 pi k nearest `reference` (rad): the same rotation angle, no
+// jump of a turn between frames.
+double UnwrapNear(double angle, double reference) {
+  const double two_pi = 2.0 * M_PI;
+  return angle + two_pi * std::round((reference - angle) / two_pi);
+}
+
+// Z, X, Y angles (rad) with R = Rz(z) Rx(x) Ry(y). Every rotation has two
+// such triples, (z, x, y) with x in [-pi/2, pi/2] and (z + pi, pi - x,
+// y + pi), each up to 2 pi per angle (at x = +-pi/2 a whole family: only
+// z -+ y is fixed). Without `previous`: the first, angles in (-pi, pi].
+// With the previous frame's triple: of the two, each angle moved by 2 pi
+// nearest it, the one nearer it (sum of squared steps), and at the
+// singularity z kept from it. So channels move as the rotation does: a
+// decomposition per frame flipped the root's (179.9, -176.9, 170.1) to
+// (0.7, -3.2, -9.7) deg for a rotation of 0.88 deg (CMU 02_01).
+Eigen::Vector3d EulerZxy(const Eigen::Matrix3d& r,
+                         const Eigen::Vector3d* previous) {
+  const double cos_x = std::hypot(r(2, 0), r(2, 2));
+  const double x = std::atan2(r(2, 1), cos_x);
+  // Exactly singular only: near it the formula is still exact, a kept z
+  // would not be.
+  constexpr double kSingularCos = 1e-14;
+  double z = 0.0;
+  if (cos_x > kSingularCos) {
+    z = std::atan2(-r(0, 1), r(1, 1));
+  } else if (previous != nullptr) {
+    z = (*previous)[0];
+  }
+  // y from what is left, Ry(y) = (Rz(z) Rx(x))^T R, as Eigen's eulerAngles
+  // does: exact also where z above is ill-conditioned.
+  const Eigen::Matrix3d rest = (Eigen::AngleAxisd(z, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(x, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix()
+                                   .transpose() *
+                               r;
+  const double y = std::atan2(rest(0, 2), rest(0, 0));
+  const Eigen::Vector3d first(z, x, y);
+  if (previous == nullptr) return first;
+  const Eigen::Vector3d second(z + M_PI, M_PI - x, y + M_PI);
+  Eigen::Vector3d best = first;
+  double best_step = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& candidate : {first, second}) {
+    Eigen::Vector3d unwrapped;
+    for (int k = 0; k < 3; ++k) {
+      unwrapped[k] = UnwrapNear(candidate[k], (*previous)[k]);
+    }
+    const double step = (unwrapped - *previous).squaredNorm();
+    if (step < best_step) {
+      best_step = step;
+      best = unwrapped;
+    }
+  }
+  return best;
 }
 
 void WriteIndent(int depth, std::ostringstream* out) {
@@ -672,7 +724,13 @@ bool FormatBvh(const Skeleton& skeleton, const std::vector<Pose>& poses,
   out << "Frame Time: " << FormatNumber(frame_time_s) << "\n";
   std::vector<int> order;
   VisitOrder(skeleton, Skeleton::kRoot, &order);
-  for (const Pose& pose : poses) {
+  // Per joint, the rotation channels written for the previous frame (rad,
+  // unwrapped): each frame's values are chosen nearest them.
+  std::vector<Eigen::Vector3d> previous(skeleton.num_joints(),
+                                        Eigen::Vector3d::Zero());
+  for (size_t f = 0; f < poses.size(); ++f) {
+    const Pose& pose = poses[f];
+    const bool have_previous = f > 0;
     bool first = true;
     auto put = [&](double value) {
       if (!first) out << " ";
@@ -687,14 +745,20 @@ bool FormatBvh(const Skeleton& skeleton, const std::vector<Pose>& poses,
           for (int k = 0; k < 3; ++k) {
             put(pose.world_t_root[k] / options.mm_per_unit);
           }
-          const Eigen::Vector3d zxy =
-              EulerZxy(pose.world_R_root.normalized().toRotationMatrix());
-          for (int k = 0; k < 3; ++k) put(zxy[k] * kRadToDeg);
+          previous[j] =
+              EulerZxy(pose.world_R_root.normalized().toRotationMatrix(),
+                       have_previous ? &previous[j] : nullptr);
+          for (int k = 0; k < 3; ++k) put(previous[j][k] * kRadToDeg);
           break;
         }
         case ExportMode::kDirect:
           for (size_t k = 0; k < plan.axis.size(); ++k) {
-            put(plan.sign[k] * pose.angles[first_dof + k] * kRadToDeg);
+            // A full-turn DOF wraps at its interval's ends; the channel
+            // does not have to.
+            double value = plan.sign[k] * pose.angles[first_dof + k];
+            if (have_previous) value = UnwrapNear(value, previous[j][k]);
+            previous[j][k] = value;
+            put(value * kRadToDeg);
           }
           break;
         case ExportMode::kEuler: {
@@ -706,8 +770,8 @@ bool FormatBvh(const Skeleton& skeleton, const std::vector<Pose>& poses,
                                               joint.dofs[k].axis)
                                 .matrix();
           }
-          const Eigen::Vector3d zxy = EulerZxy(local);
-          for (int k = 0; k < 3; ++k) put(zxy[k] * kRadToDeg);
+          previous[j] = EulerZxy(local, have_previous ? &previous[j] : nullptr);
+          for (int k = 0; k < 3; ++k) put(previous[j][k] * kRadToDeg);
           break;
         }
         default:

@@ -36,6 +36,11 @@
 //   * any other joint (rest rotation, or an oblique axis) is written with the
 //     local rotation parent_R_joint = parent_R_rest K(a_1, theta_1) ...
 //     decomposed per frame into Zrotation Xrotation Yrotation channels;
+//   * from the second frame on, every rotation channel is chosen among the
+//     equivalent values (the two Z-X-Y triples of a rotation, any angle +-
+//     360 deg) nearest the previous frame's, unwrapped: a channel steps by
+//     about as much as its rotation moves, with no Euler flips, so curves
+//     can be interpolated and filtered (values may leave [-180, 180]);
 //   * a joint without children and without DOF becomes an End Site (its name
 //     is lost; import names it "<parent>_end"); a joint without children
 //     but with DOF becomes a JOINT with an End Site at OFFSET 0 0 0.
