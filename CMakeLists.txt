@@ -40,6 +40,13 @@ if(CERES_IK_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+# The skeletons, demo flag files and the observation example, for the
+# installed ik_tool: it finds "data/NAME" in <prefix>/share/ceres_ik/NAME
+# when ./data/NAME does not exist (tools/cli_flags.h).
+install(FILES data/README.md data/hand.json data/body.json data/hand.flags
+              data/body.flags data/hand_observations.json
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/ceres_ik)
+
 # Exported CMake package: find_package(CeresIk) gives CeresIk::ceres_ik and
 # CeresIk::sdp.
 include(CMakePackageConfigHelpers)

@@ -57,13 +57,13 @@ DEFINE_string(svg_prefix, "",
 DEFINE_int32(csdp_poses, 0,
              "Also run csdp on the exported SDP of the first N poses of "
              "each setting and report both times (needs csdp on PATH).");
-DEFINE_bool(local_hard_limits, false,
-            "Bound the local runs' angles to the limits (lm/dogleg only). "
-            "Off: the paper's baseline, eq. (16), whose penalty lets noisy "
-            "fits leave the limits (by up to ~250 degrees on the body), so "
-            "its costs are not costs of valid poses. On: every local cost "
-            "is a valid pose's, the fair reference for SDP-IK and its "
-            "certificate.");
+DEFINE_string(limits, "constraint",
+              "Joint limits of the local runs and of tracking: constraint "
+              "(angles bounded, lm/dogleg only: every cost is a valid "
+              "pose's, the fair reference for SDP-IK and its certificate) "
+              "or penalty (the paper's baseline, eq. (16), whose penalty "
+              "lets noisy fits leave the limits, by up to ~250 degrees on "
+              "the body, so its costs are not costs of valid poses).");
 DEFINE_int32(tracking_frames, 0,
              "Also track a smooth noise-free motion of about this many frames "
              "per skeleton and observed set (SequenceSolver, one chunk: "
@@ -168,23 +168,35 @@ void RunTracking(const Setting& setting) {
   // Reseed (SDP-IK) where tracking misses the setting's exact fit, not only
   // above the default 0.1 mm floor (the hand's exact fit is 0.01 mm).
   options.reseed_absolute_mm = setting.exact_mm;
+  options.local.hard_limits = FLAGS_limits == "constraint";
   std::vector<double> rates;
   SequenceSolver::Summary summary;
+  int outside = 0;
+  double max_violation_rad = 0.0;
   for (int run = 0; run < FLAGS_tracking_runs; ++run) {
     std::vector<SequenceSolver::FrameReport> frames;
     SequenceSolver::Solve(options, skeleton, observations, &frames, &summary);
     rates.push_back(summary.tracking_frames_per_second);
+    outside = 0;
+    for (const SequenceSolver::FrameReport& f : frames) {
+      const double v = MaxLimitViolation(skeleton, f.pose);
+      max_violation_rad = std::max(max_violation_rad, v);
+      // 1e-6 deg: far below a joint's accuracy, far above round-off.
+      if (v * 180.0 / M_PI > 1e-6) ++outside;
+    }
   }
   std::sort(rates.begin(), rates.end());
   std::printf(
       "Tracking %s: %d frames, %.0f tracked frames/s of solve time (median "
       "of %d runs, range %.0f-%.0f), %d/%d frames <= %g mm (%d SDP-IK, %d "
-      "reseeded), cost median %.3g max %.3g mm\n",
+      "reseeded), cost median %.3g max %.3g mm, %d frames outside the "
+      "limits (max %.3g deg), limits %s\n",
       setting.Name().c_str(), summary.num_frames, Median(rates),
       static_cast<int>(rates.size()), rates.front(), rates.back(),
       summary.num_exact, summary.num_frames, setting.exact_mm,
       summary.num_sdp_ik, summary.num_reseeded, summary.cost_median_mm,
-      summary.cost_max_mm);
+      summary.cost_max_mm, outside, max_violation_rad * 180.0 / M_PI,
+      FLAGS_limits == "constraint" ? "as bounds" : "as the eq. (16) penalty");
 }
 
 // How many poses fit exactly (<= exact_mm) with the best of the first k
@@ -205,8 +217,10 @@ int CountExactBestOfK(const std::vector<PoseResult>& results, int k,
 
 // The local runs' treatment of the joint limits, as the report names it.
 const char* LocalBaseline() {
-  return FLAGS_local_hard_limits ? "with hard limits"
-                                 : "with the eq. (16) penalty";
+  return FLAGS_limits == "constraint"
+             ? "with the limits as bounds"
+             : "with the eq. (16) penalty (--limits=penalty: limits may be "
+               "violated)";
 }
 
 int Run() {
@@ -232,6 +246,16 @@ int Run() {
     LocalMethod method;
     if (!LocalMethodFromString(m, &method)) {
       std::fprintf(stderr, "ik_bench: --local_methods: unknown method '%s'\n",
+                   m.c_str());
+      return 1;
+    }
+    if (FLAGS_limits == "constraint" &&
+        method != LocalMethod::kLevenbergMarquardt &&
+        method != LocalMethod::kDogleg) {
+      std::fprintf(stderr,
+                   "ik_bench: --local_methods=%s cannot bound the angles "
+                   "(Ceres' line search takes no bounds): add "
+                   "--limits=penalty for the paper's eq. (16) baseline\n",
                    m.c_str());
       return 1;
     }
@@ -263,6 +287,13 @@ int Run() {
                    name, value);
       return 1;
     }
+  }
+  if (FLAGS_limits != "constraint" && FLAGS_limits != "penalty") {
+    std::fprintf(stderr,
+                 "ik_bench: --limits must be constraint or penalty (got "
+                 "'%s')\n",
+                 FLAGS_limits.c_str());
+    return 1;
   }
   if (FLAGS_csdp_poses < 0 || FLAGS_tracking_frames < 0 ||
       FLAGS_tracking_runs < 1 || FLAGS_report_pose < -1) {
@@ -363,7 +394,7 @@ int Run() {
           options.num_starts = FLAGS_starts;
           options.seed = random.Next();
           options.exact_fit_tolerance_mm = setting.exact_mm;
-          options.hard_limits = FLAGS_local_hard_limits;
+          options.hard_limits = FLAGS_limits == "constraint";
           LocalIkSolver::Summary summary;
           Pose pose;
           LocalIkSolver::SolveFromRandomStarts(options, skeleton, observations,

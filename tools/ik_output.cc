@@ -17,22 +17,19 @@ Json FrameToJson(const Skeleton& skeleton, const FrameResult& result) {
   Json out = Json::object();
   out["frame"] = result.frame;
   out["status"] = result.status;
+  out["certified"] = result.certified;
   out["cost_mm"] = result.cost_mm;
   out["objective_f_mm2"] = result.objective_f_mm2;
-  for (const auto& n : result.numbers) {
-    // Counts and indices print as integers, everything else as doubles.
-    const double v = n.second;
-    if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 1e15 &&
-        n.first.find("num_") == 0) {
-      out[n.first] = static_cast<int64_t>(v);
-    } else if (std::isfinite(v) && v == std::floor(v) &&
-               n.first.find("best_") == 0) {
-      out[n.first] = static_cast<int64_t>(v);
-    } else if (std::isfinite(v)) {
-      out[n.first] = v;
-    } else {
+  out["max_error_mm"] = result.max_error_mm;
+  out["max_limit_violation_deg"] = result.max_limit_violation_deg;
+  for (const JsonNumber& n : result.numbers) {
+    if (!std::isfinite(n.value)) {
       // JSON has no infinity: a missing bound is null.
-      out[n.first] = nullptr;
+      out[n.name] = nullptr;
+    } else if (n.is_integer) {
+      out[n.name] = static_cast<int64_t>(n.value);
+    } else {
+      out[n.name] = n.value;
     }
   }
   for (const auto& f : result.flags) out[f.first] = f.second;

@@ -12,6 +12,20 @@
 
 namespace ceres_ik {
 
+// A method-specific top-level number of a frame: counts and indices are
+// written as JSON integers, measurements as doubles (null if not finite).
+struct JsonNumber {
+  std::string name;
+  double value = 0.0;
+  bool is_integer = false;
+};
+inline JsonNumber Real(const std::string& name, double value) {
+  return {name, value, false};
+}
+inline JsonNumber Integer(const std::string& name, int value) {
+  return {name, static_cast<double>(value), true};
+}
+
 // What ik_tool knows about one solved frame.
 struct FrameResult {
   int frame = 0;
@@ -19,11 +33,16 @@ struct FrameResult {
   Observations observations;
   double cost_mm = -1.0;
   double objective_f_mm2 = -1.0;
+  // Largest ||x_j - y_j|| (mm) and limit violation (deg) of `pose`
+  // (EvaluatePose), and whether a lower bound certifies it.
+  double max_error_mm = -1.0;
+  double max_limit_violation_deg = 0.0;
+  bool certified = false;
   std::string status;
   // Stage name -> milliseconds, in insertion order.
   std::vector<std::pair<std::string, double>> timings_ms;
   // Extra top-level numbers (method specific), e.g. "num_exact_starts".
-  std::vector<std::pair<std::string, double>> numbers;
+  std::vector<JsonNumber> numbers;
   std::vector<std::pair<std::string, bool>> flags;
 };
 

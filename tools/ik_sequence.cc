@@ -23,11 +23,15 @@
 #include "ceres_ik/io/limits_file.h"
 #include "ceres_ik/io/observations_json.h"
 #include "ceres_ik/io/sequence_output.h"
+#include "ceres_ik/io/skeleton_file.h"
 #include "ceres_ik/io/skeleton_json.h"
+#include "ceres_ik/pose_evaluation.h"
 #include "ceres_ik/relaxation.h"
 #include "ceres_ik/sequence_solver.h"
 #include "gflags/gflags.h"
+#include "tools/cli_flags.h"
 #include "tools/ik_output.h"
+#include "tools/ik_run_summary.h"
 #include "tools/sdp_ik_flags.h"
 #include "tools/svg.h"
 
@@ -41,6 +45,10 @@ DECLARE_int32(max_iterations);
 DECLARE_double(exact_mm);
 DECLARE_string(output);
 DECLARE_bool(full_report);
+DECLARE_string(limits);
+DECLARE_bool(quiet);
+DECLARE_int64(seed);
+DECLARE_bool(skip_unsupported_joints);
 
 DEFINE_string(motion, "",
               "Recorded motion: .bvh (skeleton from the same file) or .amc "
@@ -66,7 +74,9 @@ DEFINE_double(reseed_mm, 0.1,
               "Sequence: a tracked frame is re-solved by SDP-IK when its cost "
               "exceeds max(reseed_mm, reseed_factor x running median) (mm).");
 DEFINE_double(reseed_factor, 3.0, "Sequence: see --reseed_mm (>= 1).");
-DEFINE_string(limits, "", "Limits file applied to a .bvh motion's skeleton.");
+DEFINE_string(limits_file, "",
+              "Limits file (docs/formats.md) applied to a .bvh skeleton or "
+              "motion in sequence mode.");
 DEFINE_double(bvh_mm_per_unit, 1.0,
               "Millimetres per length unit of a .bvh motion (and of "
               "--output_bvh).");
@@ -209,6 +219,19 @@ class ProgressBar {
 
 }  // namespace
 
+bool SelectFramesByFlag(int num_frames, std::vector<int>* selected,
+                        std::string* error) {
+  FrameRange range;
+  if (!ParseFrameRange(FLAGS_frames, &range, error)) return false;
+  *selected = SelectFrames(range, num_frames);
+  if (selected->empty()) {
+    *error = "--frames=" + FLAGS_frames + " selects no frame (of " +
+             std::to_string(num_frames) + ")";
+    return false;
+  }
+  return true;
+}
+
 bool SequenceModeRequested() {
   return !FLAGS_motion.empty() || FLAGS_sequence || FLAGS_calibrate_bones;
 }
@@ -243,7 +266,7 @@ int RunSequenceMode() {
       }
       BvhImportOptions options;
       options.mm_per_unit = FLAGS_bvh_mm_per_unit;
-      options.limits_path = FLAGS_limits;
+      options.limits_path = FLAGS_limits_file;
       BvhMotion motion;
       if (!LoadBvh(FLAGS_motion, options, &skeleton, &motion, &error)) {
         return Fail(error);
@@ -281,12 +304,22 @@ int RunSequenceMode() {
     } else if (EndsWith(FLAGS_skeleton, ".bvh")) {
       BvhImportOptions options;
       options.mm_per_unit = FLAGS_bvh_mm_per_unit;
-      options.limits_path = FLAGS_limits;
+      options.limits_path = FLAGS_limits_file;
       if (!LoadBvh(FLAGS_skeleton, options, &skeleton, nullptr, &error)) {
         return Fail(error);
       }
-    } else if (!LoadSkeletonJson(FLAGS_skeleton, &skeleton, &error)) {
-      return Fail(error);
+    } else {
+      // .json or .urdf.
+      SkeletonFileOptions file_options;
+      file_options.skip_unsupported_urdf_joints = FLAGS_skip_unsupported_joints;
+      std::vector<std::string> warnings;
+      if (!LoadSkeletonFile(FLAGS_skeleton, file_options, &skeleton, &warnings,
+                            &error)) {
+        return Fail(CliMessage(error));
+      }
+      for (const std::string& w : warnings) {
+        std::fprintf(stderr, "ik_tool: warning: %s\n", w.c_str());
+      }
     }
     if (FLAGS_observations.empty()) {
       return Fail("sequence mode needs --motion=FILE or --observations=FILE");
@@ -365,15 +398,22 @@ int RunSequenceMode() {
   options.reseed_absolute_mm = FLAGS_reseed_mm;
   options.reseed_median_factor = FLAGS_reseed_factor;
   options.exact_fit_tolerance_mm = FLAGS_exact_mm;
+  // --limits=penalty: the paper's eq. (16) for the tracked frames and the
+  // calibration; SDP-IK frames honour the limits either way.
+  const bool hard_limits = FLAGS_limits == "constraint";
+  options.local.hard_limits = hard_limits;
   options.local.limit_weight = FLAGS_lambda;
   options.local.max_iterations = FLAGS_max_iterations;
-  options.sdp.limit_weight = FLAGS_lambda;
+  if (!gflags::GetCommandLineFlagInfoOrDie("seed").is_default) {
+    options.sdp.seed = static_cast<uint64_t>(FLAGS_seed);
+  }
   if (!ApplySdpIkFlags(&options.sdp, &error)) {
     return Fail("bad flag value: " + error);
   }
   if (!options.IsValid(&error)) return Fail("bad flag value: " + error);
   BoneCalibration::Options calibration_options;
   calibration_options.prior_weight = FLAGS_calibration_prior;
+  calibration_options.hard_limits = hard_limits;
   calibration_options.limit_weight = FLAGS_lambda;
   calibration_options.initialisation = options;
   if (FLAGS_calibrate_bones && !calibration_options.IsValid(&error)) {
@@ -385,10 +425,20 @@ int RunSequenceMode() {
       "one-DOF frames)\n",
       skeleton.name().c_str(), skeleton.num_joints(), skeleton.num_dofs(),
       skeleton.num_frames());
-  std::printf("ik_tool: %zu frame(s) from %s (observe=%s, noise r_max %g mm)\n",
-              observations.size(), source.c_str(),
-              recorded.empty() ? "file" : FLAGS_observe.c_str(),
-              recorded.empty() ? 0.0 : FLAGS_noise_mm);
+  if (recorded.empty()) {
+    std::printf("ik_tool: %zu frame(s) from %s\n", observations.size(),
+                source.c_str());
+  } else {
+    std::printf(
+        "ik_tool: %zu frame(s) from %s (observe=%s, noise r_max %g "
+        "mm)\n",
+        observations.size(), source.c_str(), FLAGS_observe.c_str(),
+        FLAGS_noise_mm);
+  }
+  std::printf("ik_tool: joint limits %s\n",
+              hard_limits ? "as constraints (angles bounded)"
+                          : "as the eq. (16) penalty on tracked frames "
+                            "(--limits=penalty: poses may violate them)");
 
   std::vector<SequenceSolver::FrameReport> frames;
   SequenceSolver::Summary summary;
@@ -400,7 +450,6 @@ int RunSequenceMode() {
   SequenceSolver::Solve(options, skeleton, observations, &frames, &summary,
                         progress);
   if (frames.empty()) return Fail(summary.message);
-  std::printf("%s\n", summary.BriefReport().c_str());
   if (FLAGS_full_report) std::printf("%s", summary.FullReport().c_str());
   for (const SequenceSolver::FrameReport& f : frames) {
     if (f.status == FrameStatus::kFailure) {
@@ -445,6 +494,8 @@ int RunSequenceMode() {
     for (size_t f = 0; f < frames.size(); ++f) {
       frames[f].pose = solved[f];
       frames[f].cost_mm = Cost15(calibrated, observations[f], solved[f]);
+      frames[f].max_error_mm =
+          MaxJointError(calibrated, observations[f], solved[f]);
     }
     output_skeleton = &calibrated;
     if (!FLAGS_calibrated_skeleton.empty()) {
@@ -455,27 +506,56 @@ int RunSequenceMode() {
     }
   }
 
-  if (!FLAGS_output.empty()) {
-    std::vector<FrameResult> results;
-    for (const SequenceSolver::FrameReport& f : frames) {
-      FrameResult r;
-      r.frame = frame_numbers[f.frame];
-      r.pose = f.pose;
-      r.observations = observations[f.frame];
-      r.cost_mm = f.cost_mm;
-      r.objective_f_mm2 =
-          f.status == FrameStatus::kFailure
-              ? -1.0
-              : ObjectiveF(*output_skeleton, observations[f.frame], f.pose);
-      r.status = FrameStatusToString(f.status);
-      r.numbers = {{"tracking_cost_mm", f.tracking_cost_mm},
-                   {"gap_mm2", f.gap_mm2},
-                   {"chunk", static_cast<double>(f.chunk)}};
-      r.flags = {{"sdp_ik", f.method_used == SequenceMethod::kSdpIk},
-                 {"reseeded", f.method == SequenceMethod::kReseeded}};
-      r.timings_ms = {{"total", f.time_ms}};
-      results.push_back(r);
+  // Every frame re-checked on the skeleton of the outputs (calibrated or
+  // not): the summary and the result file report the same numbers.
+  std::vector<FrameResult> results;
+  std::vector<FrameStats> stats;
+  for (const SequenceSolver::FrameReport& f : frames) {
+    FrameResult r;
+    r.frame = frame_numbers[f.frame];
+    r.pose = f.pose;
+    r.observations = observations[f.frame];
+    r.cost_mm = f.cost_mm;
+    r.status = FrameStatusToString(f.status);
+    r.certified = f.status == FrameStatus::kCertified;
+    FrameStats stat;
+    stat.failed = f.status == FrameStatus::kFailure;
+    stat.certified = r.certified;
+    stat.time_ms = f.time_ms;
+    PoseEvaluation evaluation;
+    if (!stat.failed && EvaluatePose(*output_skeleton, observations[f.frame],
+                                     f.pose, nullptr, &evaluation, nullptr)) {
+      r.objective_f_mm2 = evaluation.objective_f_mm2;
+      r.max_error_mm = evaluation.max_error_mm;
+      r.max_limit_violation_deg =
+          evaluation.max_limit_violation_rad * 180.0 / M_PI;
+      stat.cost_mm = evaluation.cost_mm;
+      stat.max_error_mm = evaluation.max_error_mm;
+      stat.max_limit_violation_rad = evaluation.max_limit_violation_rad;
+    } else {
+      stat.failed = true;
     }
+    stats.push_back(stat);
+    r.numbers = {Real("tracking_cost_mm", f.tracking_cost_mm),
+                 Real("gap_mm2", f.gap_mm2), Integer("chunk", f.chunk)};
+    r.flags = {{"sdp_ik", f.method_used == SequenceMethod::kSdpIk},
+               {"reseeded", f.method == SequenceMethod::kReseeded}};
+    r.timings_ms = {{"total", f.time_ms}};
+    results.push_back(r);
+  }
+  RunSummaryOptions summary_options;
+  summary_options.exact_mm = FLAGS_exact_mm;
+  // Recorded motion is exact up to --noise_mm; real keypoints never are.
+  summary_options.report_exact = !recorded.empty();
+  char extra[256];
+  std::snprintf(extra, sizeof(extra),
+                "%d SDP-IK, %d tracked, %d reseeded; %.1f frames/s on %d "
+                "thread(s)",
+                summary.num_sdp_ik, summary.num_tracking, summary.num_reseeded,
+                summary.frames_per_second, summary.num_threads);
+  summary_options.extra = extra;
+  std::printf("%s\n", RunSummaryLine(stats, summary_options).c_str());
+  if (!FLAGS_output.empty()) {
     const std::string json =
         ResultsToJson(*output_skeleton, "sequence", results);
     if (!WriteTextFile(FLAGS_output, json, nullptr)) {

@@ -4,6 +4,7 @@
 #define CERES_IK_TOOLS_IK_SEQUENCE_H_
 
 #include <string>
+#include <vector>
 
 namespace ceres_ik {
 
@@ -15,6 +16,12 @@ bool SequenceModeRequested();
 // --frame_time, --calibration_prior, --reseed_mm, --reseed_factor): false
 // with a message naming the flag when one is NaN or out of range.
 bool ValidateSequenceFlags(std::string* error);
+
+// The indices of `num_frames` frames that --frames=START:END:STEP selects
+// (all without it). False, with a message naming --frames, on a malformed
+// value or an empty selection.
+bool SelectFramesByFlag(int num_frames, std::vector<int>* selected,
+                        std::string* error);
 
 // Runs sequence mode; returns the process exit code (0, or 1 with a
 // one-line "ik_tool: <reason>" on stderr).

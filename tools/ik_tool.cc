@@ -20,15 +20,21 @@
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/observations.h"
+#include "ceres_ik/pose_evaluation.h"
 #include "ceres_ik/sdp_ik_problem.h"
 #include "ceres_ik/synthetic.h"
 #include "gflags/gflags.h"
 #include "glog/logging.h"
 #include "sdp/sdpa_io.h"
+#include "tools/cli_flags.h"
 #include "tools/ik_output.h"
+#include "tools/ik_run_summary.h"
 #include "tools/ik_sequence.h"
 #include "tools/sdp_ik_flags.h"
 #include "tools/svg.h"
+
+DECLARE_bool(helpshort);
+DECLARE_double(bvh_mm_per_unit);
 
 DEFINE_string(skeleton, "",
               "Skeleton file: .json (docs/skeleton_format.md), .urdf, .bvh or "
@@ -60,18 +66,23 @@ DEFINE_string(local_method, "lm",
 DEFINE_int32(num_starts, 20,
              "Random starts of the local solver (>= 1; --method=local).");
 DEFINE_int64(seed, 0, "Seed of the random starts.");
+DEFINE_string(limits, "constraint",
+              "Joint limits: constraint (every angle bounded to its "
+              "interval; answers satisfy the limits exactly) or penalty (the "
+              "paper's eq. (16) baseline for --method=local and tracking: "
+              "answers may violate the limits, so their costs are not "
+              "valid poses'). SDP-IK always bounds the angles.");
 DEFINE_double(lambda, 100.0,
-              "Joint-limit penalty weight of eq. (16), mm^2/rad^2 (>= 0).");
+              "--limits=penalty: the penalty weight of eq. (16), "
+              "mm^2/rad^2 (>= 0).");
 DEFINE_int32(max_iterations, 200, "Ceres iterations per start (> 0).");
-DEFINE_bool(hard_limits, false,
-            "--method=local: also bound the angles to their limits (lm and "
-            "dogleg only). Off by default: the paper's baseline is the "
-            "penalty of eq. (16), which a weak --lambda lets the fit trade "
-            "for limit violations.");
 DEFINE_double(exact_mm, 0.01,
-              "A fit with cost (15) <= this counts as exact (mm).");
+              "A fit whose largest per-joint error is <= this counts as "
+              "exact (mm): every target, not the RMS cost (15).");
 DEFINE_string(output, "", "Write the result as JSON to this file.");
 DEFINE_bool(full_report, false, "Print the full report of every frame.");
+DEFINE_bool(quiet, false,
+            "No per-frame lines: only the header, the summary and errors.");
 DEFINE_string(svg, "",
               "Draw the first frame's fit to this SVG file (paper Fig. 6: "
               "observed red, fitted blue, front/side/top views).");
@@ -101,11 +112,48 @@ const char* LocalStatus(const LocalIkSolver::Summary& summary) {
   }
 }
 
+// The flags that name input files, resolved to the installed data folder
+// when the repository's data/ is not there (cli_flags.h).
+void ResolveDataFlags() {
+  for (std::string* path : {&FLAGS_skeleton, &FLAGS_observations}) {
+    if (!path->empty()) *path = ResolveDataPath(*path);
+  }
+}
+
+// The flags read by the single-frame solvers, checked with their CLI names.
+bool CheckSolverFlags(std::string* error) {
+  if (FLAGS_limits != "constraint" && FLAGS_limits != "penalty") {
+    *error = "--limits must be constraint or penalty (got '" + FLAGS_limits +
+             "'; a limits file is --limits_file)";
+    return false;
+  }
+  if (!(FLAGS_lambda >= 0.0) || !std::isfinite(FLAGS_lambda)) {
+    *error = "--lambda must be finite and >= 0";
+    return false;
+  }
+  if (!(FLAGS_exact_mm >= 0.0)) {
+    *error = "--exact_mm must be >= 0";
+    return false;
+  }
+  if (FLAGS_max_iterations <= 0) {
+    *error = "--max_iterations must be > 0";
+    return false;
+  }
+  if (FLAGS_num_starts < 1) {
+    *error = "--num_starts must be >= 1";
+    return false;
+  }
+  return true;
+}
+
 int Run() {
   const auto start = std::chrono::steady_clock::now();
+  ResolveDataFlags();
   {
     std::string flag_error;
     if (!ValidateSequenceFlags(&flag_error)) return Fail(flag_error);
+    if (!CheckSolverFlags(&flag_error)) return Fail(flag_error);
+    if (!CheckFlagsApply(&flag_error)) return Fail(flag_error);
   }
   // --motion, --sequence, --calibrate_bones: tools/ik_sequence.cc.
   if (SequenceModeRequested()) return RunSequenceMode();
@@ -114,10 +162,11 @@ int Run() {
   std::string error;
   SkeletonFileOptions skeleton_options;
   skeleton_options.skip_unsupported_urdf_joints = FLAGS_skip_unsupported_joints;
+  skeleton_options.bvh_mm_per_unit = FLAGS_bvh_mm_per_unit;
   std::vector<std::string> warnings;
   if (!LoadSkeletonFile(FLAGS_skeleton, skeleton_options, &skeleton, &warnings,
                         &error)) {
-    return Fail(error);
+    return Fail(CliMessage(error));
   }
   for (const std::string& w : warnings) {
     std::fprintf(stderr, "ik_tool: warning: %s\n", w.c_str());
@@ -130,8 +179,11 @@ int Run() {
     return Fail("--method must be 'sdp_ik' or 'local' (got '" + FLAGS_method +
                 "')");
   }
+  const bool local = FLAGS_method == "local";
   SdpIkProblem::Options sdp_options;
-  sdp_options.limit_weight = FLAGS_lambda;
+  if (!gflags::GetCommandLineFlagInfoOrDie("seed").is_default) {
+    sdp_options.seed = static_cast<uint64_t>(FLAGS_seed);
+  }
   if (!ApplySdpIkFlags(&sdp_options, &error)) {
     return Fail("bad flag value: " + error);
   }
@@ -141,20 +193,38 @@ int Run() {
     return Fail("--local_method: unknown minimiser '" + FLAGS_local_method +
                 "' (lm, dogleg, steepest_descent, ncg, lbfgs, bfgs)");
   }
+  options.hard_limits = FLAGS_limits == "constraint";
+  if (options.hard_limits &&
+      options.method != LocalMethod::kLevenbergMarquardt &&
+      options.method != LocalMethod::kDogleg) {
+    return Fail("--local_method=" + FLAGS_local_method +
+                " cannot bound the angles (Ceres' line search takes no "
+                "bounds): use lm or dogleg, or --limits=penalty for the "
+                "paper's eq. (16) baseline");
+  }
   options.limit_weight = FLAGS_lambda;
   options.num_starts = FLAGS_num_starts;
   options.seed = static_cast<uint64_t>(FLAGS_seed);
   options.max_iterations = FLAGS_max_iterations;
-  options.hard_limits = FLAGS_hard_limits;
   options.exact_fit_tolerance_mm = FLAGS_exact_mm;
-  if (!options.IsValid(&error)) return Fail("bad flag value: " + error);
+  if (!options.IsValid(&error)) {
+    return Fail("bad flag value: " + CliMessage(error));
+  }
 
   std::vector<ObservationFrame> frames;
   std::string source;
   if (!FLAGS_observations.empty()) {
-    if (!LoadObservationsJson(FLAGS_observations, skeleton, &frames, &error)) {
+    std::vector<ObservationFrame> file_frames;
+    if (!LoadObservationsJson(FLAGS_observations, skeleton, &file_frames,
+                              &error)) {
       return Fail(error);
     }
+    std::vector<int> selected;
+    if (!SelectFramesByFlag(static_cast<int>(file_frames.size()), &selected,
+                            &error)) {
+      return Fail(error);
+    }
+    for (int f : selected) frames.push_back(file_frames[f]);
     source = "file " + FLAGS_observations;
   } else if (FLAGS_synthetic_seed >= 0) {
     ObservedSet set;
@@ -186,17 +256,24 @@ int Run() {
       skeleton.name().c_str(), skeleton.num_joints(), skeleton.num_dofs(),
       skeleton.num_frames());
   std::printf("ik_tool: %zu frame(s) from %s\n", frames.size(), source.c_str());
+  if (local) {
+    std::printf("ik_tool: joint limits %s\n",
+                options.hard_limits
+                    ? "as constraints (angles bounded)"
+                    : "as the eq. (16) penalty, lambda = --lambda "
+                      "(--limits=penalty: answers may violate them)");
+  }
 
   std::vector<FrameResult> results;
-  int num_exact = 0;
+  std::vector<FrameStats> stats;
   for (const ObservationFrame& frame : frames) {
     const auto frame_start = std::chrono::steady_clock::now();
     FrameResult result;
     result.frame = frame.frame;
     result.observations = frame.observations;
-    double cost_mm = -1.0;
-    if (FLAGS_method == "sdp_ik") {
-      SdpIkProblem::Summary summary;
+    SdpIkProblem::Summary sdp_summary;
+    if (!local) {
+      SdpIkProblem::Summary& summary = sdp_summary;
       if (!sdp_ik.Solve(frame.observations, &result.pose, &summary)) {
         return Fail("frame " + std::to_string(frame.frame) + ": " +
                     summary.message);
@@ -206,21 +283,17 @@ int Run() {
                           &error)) {
         return Fail(error);
       }
-      cost_mm = summary.cost_mm;
-      result.cost_mm = summary.cost_mm;
-      result.objective_f_mm2 = summary.objective_f_mm2;
       result.status = SdpIkProblem::StatusToString(summary.status);
-      result.numbers = {
-          {"sdp_objective", summary.sdp_objective},
-          {"length_scale_mm", summary.length_scale_mm},
-          {"lower_bound_mm2", summary.lower_bound_mm2},
-          {"gap_mm2", summary.gap_mm2},
-          {"gap_tolerance_mm2", summary.gap_tolerance_mm2},
-          {"sdp_early_stop_iterations", summary.sdp_early_stop_iterations}};
+      result.numbers = {Real("sdp_objective", summary.sdp_objective),
+                        Real("length_scale_mm", summary.length_scale_mm),
+                        Real("lower_bound_mm2", summary.lower_bound_mm2),
+                        Real("gap_mm2", summary.gap_mm2),
+                        Real("gap_tolerance_mm2", summary.gap_tolerance_mm2),
+                        Integer("sdp_early_stop_iterations",
+                                summary.sdp_early_stop_iterations)};
       // After an early stop sdp_objective is that iterate's, not the
       // relaxation's optimum (--sdp_early_stop=none for that).
       result.flags = {
-          {"certified", summary.certified},
           {"sdp_converged", summary.sdp_summary.termination_type ==
                                 sdp::TerminationType::kConvergence}};
       result.timings_ms = {{"relaxation", summary.relaxation_ms},
@@ -228,10 +301,13 @@ int Run() {
                            {"rounding", summary.rounding_ms},
                            {"refinement", summary.refinement_ms},
                            {"total", summary.total_ms}};
-      std::printf("frame %d: %s\n", frame.frame, summary.BriefReport().c_str());
-      if (!summary.certified) {
-        std::printf("frame %d: not certified: %s\n", frame.frame,
-                    summary.message.c_str());
+      if (!FLAGS_quiet) {
+        std::printf("frame %d: %s\n", frame.frame,
+                    summary.BriefReport().c_str());
+        if (!summary.certified) {
+          std::printf("frame %d: not certified: %s\n", frame.frame,
+                      summary.message.c_str());
+        }
       }
       if (FLAGS_full_report) std::printf("%s", summary.FullReport().c_str());
     } else {
@@ -242,31 +318,57 @@ int Run() {
         return Fail("frame " + std::to_string(frame.frame) + ": " +
                     summary.message);
       }
-      cost_mm = summary.cost_mm;
-      result.cost_mm = summary.cost_mm;
-      result.objective_f_mm2 = summary.objective_f_mm2;
       result.status = LocalStatus(summary);
-      result.numbers = {{"num_starts", summary.num_starts},
-                        {"num_exact_starts", summary.num_exact_starts},
-                        {"best_start", summary.best_start},
-                        {"max_limit_violation_deg",
-                         summary.max_limit_violation_rad * 180.0 / M_PI}};
+      result.numbers = {Integer("num_starts", summary.num_starts),
+                        Integer("num_exact_starts", summary.num_exact_starts),
+                        Integer("best_start", summary.best_start)};
+      result.flags = {{"hard_limits", summary.hard_limits}};
       result.timings_ms = {{"local", summary.time_ms},
                            {"total", MillisecondsSince(frame_start)}};
-      std::printf("frame %d: %s (%d observed joints)\n", frame.frame,
-                  summary.BriefReport().c_str(),
-                  static_cast<int>(frame.observations.joints.size()));
+      if (!FLAGS_quiet) {
+        std::printf("frame %d: %s (%d observed joints)\n", frame.frame,
+                    summary.BriefReport().c_str(),
+                    static_cast<int>(frame.observations.joints.size()));
+      }
       if (FLAGS_full_report) std::printf("%s", summary.FullReport().c_str());
+    }
+    // The returned pose judged on its own (pose_evaluation.h): the same
+    // numbers whichever solver produced it.
+    PoseEvaluation evaluation;
+    if (!EvaluatePose(skeleton, frame.observations, result.pose,
+                      local ? nullptr : &sdp_summary, &evaluation, &error)) {
+      return Fail("frame " + std::to_string(frame.frame) + ": " + error);
+    }
+    result.cost_mm = evaluation.cost_mm;
+    result.objective_f_mm2 = evaluation.objective_f_mm2;
+    result.max_error_mm = evaluation.max_error_mm;
+    result.max_limit_violation_deg =
+        evaluation.max_limit_violation_rad * 180.0 / M_PI;
+    result.certified = evaluation.certified;
+    if (!FLAGS_quiet) {
+      std::printf("frame %d: check: %s\n", frame.frame,
+                  evaluation.BriefReport().c_str());
     }
     if (frames.size() == 1) {
       result.timings_ms.insert(result.timings_ms.begin(), {"setup", setup_ms});
     }
-    if (cost_mm <= FLAGS_exact_mm) ++num_exact;
+    FrameStats stat;
+    stat.certified = result.certified;
+    stat.cost_mm = evaluation.cost_mm;
+    stat.max_error_mm = evaluation.max_error_mm;
+    stat.max_limit_violation_rad = evaluation.max_limit_violation_rad;
+    stat.time_ms = MillisecondsSince(frame_start);
+    stats.push_back(stat);
     results.push_back(result);
   }
-  if (frames.size() > 1) {
-    std::printf("ik_tool: %d of %zu frames fitted exactly (<= %g mm)\n",
-                num_exact, frames.size(), FLAGS_exact_mm);
+  {
+    RunSummaryOptions summary_options;
+    summary_options.exact_mm = FLAGS_exact_mm;
+    // Synthetic observations without noise can be fitted exactly; a file's
+    // may be real keypoints, so the count is printed there too but only
+    // means something for synthetic data.
+    summary_options.report_exact = true;
+    std::printf("%s\n", RunSummaryLine(stats, summary_options).c_str());
   }
   if (!FLAGS_svg.empty() && !results.empty()) {
     const FrameResult& first = results.front();
@@ -299,7 +401,21 @@ int Run() {
 int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "fits a skeleton to observed 3D joint positions; see docs/ik_tool.md");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  // --flagfile=data/... also from an installed ik_tool (cli_flags.h).
+  std::vector<std::string> arguments =
+      ceres_ik::ResolveFlagfileArguments(argc, argv);
+  std::vector<char*> pointers;
+  for (std::string& a : arguments) pointers.push_back(&a[0]);
+  pointers.push_back(nullptr);
+  argc = static_cast<int>(arguments.size());
+  argv = pointers.data();
+  gflags::ParseCommandLineNonHelpFlags(&argc, &argv, true);
+  // gflags' own --helpshort lists ik_tool.cc's flags only.
+  if (FLAGS_helpshort) {
+    ceres_ik::ShowIkToolFlags(argv[0]);
+    return 1;
+  }
+  gflags::HandleCommandLineHelpFlags();
   google::InitGoogleLogging(argv[0]);
   if (argc > 1) {
     std::cerr << "ik_tool: unexpected argument '" << argv[1] << "'"
