@@ -28,8 +28,9 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/sequence_tests.cmake OPTIONAL)
 add_test(NAME install_consumer
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh
           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-set_tests_properties(install_consumer PROPERTIES
-  PASS_REGULAR_EXPRESSION "Local IK: cost" TIMEOUT 300)
+# The script fails (set -e) unless the consumer prints its "Local IK: cost"
+# line and the installed ik_tool runs the demos from share/ceres_ik.
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
   add_subdirectory(io)
 endif()

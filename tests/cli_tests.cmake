@@ -9,9 +9,12 @@
 # since ';' would split the add_test argument).
 #
 #   EXPECT=fail  STDERR_REGEX: regex the single stderr line must match.
-#   EXPECT=ok    stdout must have a "...: cost <x> mm" summary line;
+#   EXPECT=ok    stdout must have a "...: cost <x> mm" summary line (or,
+#                with --quiet, the run summary's "cost median <x>");
 #                STDOUT_REGEX: regex stdout must match too (optional);
-#                OUTPUT: JSON file ik_tool was told to write (optional).
+#                STDOUT_NOT_REGEX: regex stdout must not match (optional);
+#                OUTPUT: JSON file ik_tool was told to write (optional);
+#                OUTPUT_REGEX: regex that file's text must match (optional).
 
 if(CMAKE_SCRIPT_MODE_FILE)
   include(${CMAKE_CURRENT_LIST_DIR}/ik_tool_check.cmake)
@@ -24,11 +27,14 @@ if(CMAKE_SCRIPT_MODE_FILE)
     endif()
     # The BriefReport-style line of any --method: "...: cost <x> mm" (local)
     # or "..., cost <x> mm" (sdp_ik, after the status).
-    if(NOT out MATCHES "[:,] cost [0-9.e+-]+ mm")
+    if(NOT out MATCHES "([:,] cost [0-9.e+-]+ mm|cost median [0-9.e+-]+)")
       message(FATAL_ERROR "stdout has no 'cost ... mm' summary line")
     endif()
     if(STDOUT_REGEX AND NOT out MATCHES "${STDOUT_REGEX}")
       message(FATAL_ERROR "stdout does not match '${STDOUT_REGEX}'")
+    endif()
+    if(STDOUT_NOT_REGEX AND out MATCHES "${STDOUT_NOT_REGEX}")
+      message(FATAL_ERROR "stdout matches '${STDOUT_NOT_REGEX}'")
     endif()
     if(OUTPUT)
       if(NOT EXISTS "${OUTPUT}")
@@ -53,6 +59,9 @@ if(CMAKE_SCRIPT_MODE_FILE)
       string(JSON num_timings LENGTH "${json}" timings_ms)
       if(num_timings LESS 1)
         message(FATAL_ERROR "${OUTPUT}: timings_ms is empty")
+      endif()
+      if(OUTPUT_REGEX AND NOT json MATCHES "${OUTPUT_REGEX}")
+        message(FATAL_ERROR "${OUTPUT} does not match '${OUTPUT_REGEX}'")
       endif()
     endif()
   else()
@@ -101,8 +110,9 @@ set(_body ${PROJECT_SOURCE_DIR}/data/body.json)
 # ceres_ik_cli_test(NAME EXPECT fail|ok ARGS a|b|c [STDERR_REGEX r]
 #                   [STDOUT_REGEX r] [OUTPUT file])
 function(ceres_ik_cli_test name)
-  cmake_parse_arguments(C "" "EXPECT;ARGS;STDERR_REGEX;STDOUT_REGEX;OUTPUT" ""
-                        ${ARGN})
+  cmake_parse_arguments(C ""
+    "EXPECT;ARGS;STDERR_REGEX;STDOUT_REGEX;STDOUT_NOT_REGEX;OUTPUT;OUTPUT_REGEX"
+    "" ${ARGN})
   add_test(NAME cli.${name}
     COMMAND ${CMAKE_COMMAND}
       -DIK_TOOL=$<TARGET_FILE:ik_tool>
@@ -110,7 +120,9 @@ function(ceres_ik_cli_test name)
       -DEXPECT=${C_EXPECT}
       "-DSTDERR_REGEX=${C_STDERR_REGEX}"
       "-DSTDOUT_REGEX=${C_STDOUT_REGEX}"
+      "-DSTDOUT_NOT_REGEX=${C_STDOUT_NOT_REGEX}"
       "-DOUTPUT=${C_OUTPUT}"
+      "-DOUTPUT_REGEX=${C_OUTPUT_REGEX}"
       -P ${CMAKE_CURRENT_FUNCTION_LIST_FILE}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES TIMEOUT 60)
@@ -134,9 +146,10 @@ ceres_ik_cli_test(UnknownLocalMethod EXPECT fail
 ceres_ik_cli_test(ZeroStarts EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=0"
   STDERR_REGEX "num_starts")
+# Messages name the CLI flag, not the library option (limit_weight).
 ceres_ik_cli_test(NegativeLambda EXPECT fail
-  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--lambda=-1"
-  STDERR_REGEX "limit_weight")
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--limits=penalty|--lambda=-1"
+  STDERR_REGEX "--lambda must be finite and >= 0")
 ceres_ik_cli_test(NoObservations EXPECT fail ARGS "--skeleton=${_hand}"
   STDERR_REGEX "--observations=FILE or --synthetic_seed")
 ceres_ik_cli_test(BadObservedSet EXPECT fail
@@ -210,3 +223,95 @@ ceres_ik_cli_test(BodyEndNoisy EXPECT ok
 ceres_ik_cli_test(HandObservationsFile EXPECT ok
   ARGS "--skeleton=${_hand}|--observations=${_cli_dir}/hand_observations.json|--method=local|--num_starts=2|--output=${_cli_dir}/hand_file.json"
   OUTPUT ${_cli_dir}/hand_file.json)
+
+# ---- Issue 17: flags that do not apply are errors naming flag and mode ----
+# (on main every one of these ran, ignoring the flag).
+ceres_ik_cli_test(FramesNeedAFileOrMotion EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--frames=0:2"
+  STDERR_REGEX "--frames does not apply to single frames with --method=sdp_ik on a synthetic pose")
+ceres_ik_cli_test(NumStartsNotForSdpIk EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=5"
+  STDERR_REGEX "--num_starts does not apply to single frames with --method=sdp_ik")
+ceres_ik_cli_test(ExportSdpaNotForLocal EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--export_sdpa=${_cli_dir}/x.dat-s"
+  STDERR_REGEX "--export_sdpa does not apply to single frames with --method=local")
+ceres_ik_cli_test(SdpFlagNotForLocal EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--sdp_max_iterations=5"
+  STDERR_REGEX "--sdp_max_iterations does not apply to single frames with --method=local")
+ceres_ik_cli_test(LambdaNeedsPenalty EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--lambda=10"
+  STDERR_REGEX "--lambda does not apply .*--limits=penalty")
+ceres_ik_cli_test(PenaltyNotForSdpIk EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--limits=penalty"
+  STDERR_REGEX "--limits does not apply to single frames with --method=sdp_ik")
+ceres_ik_cli_test(SequenceFlagWithoutSequence EXPECT fail
+  ARGS "--skeleton=${_hand}|--observations=data/hand_observations.json|--threads=2"
+  STDERR_REGEX "--threads does not apply to single frames with --method=sdp_ik")
+ceres_ik_cli_test(SvgNotForSequence EXPECT fail
+  ARGS "--skeleton=${_hand}|--observations=data/hand_observations.json|--sequence|--svg=${_cli_dir}/s.svg"
+  STDERR_REGEX "--svg does not apply to sequence mode .--sequence.")
+ceres_ik_cli_test(ObserveNotForAFile EXPECT fail
+  ARGS "--skeleton=${_hand}|--observations=data/hand_observations.json|--noise_mm=3"
+  STDERR_REGEX "--noise_mm does not apply")
+ceres_ik_cli_test(LineSearchCannotBound EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--local_method=lbfgs"
+  STDERR_REGEX "--local_method=lbfgs cannot bound the angles.*--limits=penalty")
+ceres_ik_cli_test(LimitsTakesAMode EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--limits=my_limits.txt"
+  STDERR_REGEX "--limits must be constraint or penalty .*--limits_file")
+if(CERES_IK_HAVE_URDFDOM)
+  # A prismatic joint: the message names ik_tool's flag (on main it named
+  # UrdfImportOptions::skip_unsupported_joints).
+  file(WRITE ${_cli_dir}/slider.urdf
+    "<robot name='slider'><link name='base'/><link name='cart'/>"
+    "<joint name='rail' type='prismatic'><parent link='base'/>"
+    "<child link='cart'/><axis xyz='1 0 0'/>"
+    "<limit lower='0' upper='1' effort='1' velocity='1'/></joint></robot>\n")
+  ceres_ik_cli_test(UrdfMessageNamesTheFlag EXPECT fail
+    ARGS "--skeleton=${_cli_dir}/slider.urdf|--synthetic_seed=1"
+    STDERR_REGEX "pass --skip_unsupported_joints to import it")
+endif()
+
+# ---- Issue 17: limits, summaries, --quiet, JSON ----
+# Local IK keeps the limits by default and says so; the penalty is labelled.
+ceres_ik_cli_test(LocalBoundsByDefault EXPECT ok
+  ARGS "--skeleton=${_hand}|--synthetic_seed=4|--observe=end|--noise_mm=10|--method=local|--num_starts=3|--output=${_cli_dir}/local_bounds.json"
+  STDOUT_REGEX "joint limits as constraints.*limits as bounds.*max limit violation 0 deg .within limits."
+  OUTPUT ${_cli_dir}/local_bounds.json
+  OUTPUT_REGEX "\"certified\": false,\n[^\n]*\"cost_mm\"[^\n]*\n[^\n]*\n[^\n]*\"max_error_mm\": [0-9][^\n]*\n[^\n]*\"max_limit_violation_deg\": 0\\.0,\n[^\n]*\"num_starts\": 3,\n[^\n]*\"num_exact_starts\": [0-9]+,\n[^\n]*\"best_start\": [0-9]+,")
+ceres_ik_cli_test(PenaltyIsLabelled EXPECT ok
+  ARGS "--skeleton=${_hand}|--synthetic_seed=4|--method=local|--num_starts=2|--limits=penalty|--lambda=50"
+  STDOUT_REGEX "eq. .16. penalty.*may violate")
+# Integers as integers, certified in every mode (on main 4.0, and no
+# "certified" outside sdp_ik).
+ceres_ik_cli_test(JsonIntegers EXPECT ok
+  ARGS "--skeleton=${_hand}|--synthetic_seed=2|--output=${_cli_dir}/json_integers.json"
+  OUTPUT ${_cli_dir}/json_integers.json
+  OUTPUT_REGEX "\"certified\": true,.*\"sdp_early_stop_iterations\": -?[0-9]+,")
+# A multi-frame file: --frames selects, one line of totals ends the run, and
+# --quiet drops the per-frame lines.
+ceres_ik_cli_test(MultiFrameSummaryQuiet EXPECT ok
+  ARGS "--skeleton=data/hand.json|--observations=data/hand_observations.json|--frames=0:5:2|--quiet"
+  STDOUT_REGEX "3 frame.s. from file data/hand_observations.json\nik_tool: summary: 3 frames .0 failed., [0-9]+ certified, cost median [0-9.e+-]+ p90 [0-9.e+-]+ max [0-9.e+-]+ mm, max per-joint error [0-9.e+-]+ mm.*frame time median [0-9.e+-]+ p90 [0-9.e+-]+ ms"
+  STDOUT_NOT_REGEX "\nframe [0-9]+:")
+# Sequence mode on a real file: no "observe=file, noise r_max 0 mm" label,
+# per-frame certified and integer chunk in the JSON.
+ceres_ik_cli_test(SequenceFileLabels EXPECT ok
+  ARGS "--skeleton=data/hand.json|--observations=data/hand_observations.json|--sequence|--noprogress|--output=${_cli_dir}/sequence_file.json"
+  STDOUT_REGEX "5 frame.s. from file data/hand_observations.json\n.*ik_tool: summary: 5 frames .0 failed., [0-9]+ certified, cost median .*0 outside the limits"
+  STDOUT_NOT_REGEX "observe=file|noise r_max 0 mm|exact"
+  OUTPUT ${_cli_dir}/sequence_file.json
+  OUTPUT_REGEX "\"method\": \"sequence\".*\"certified\": (true|false),.*\"chunk\": 0,")
+
+# --helpshort lists all of ik_tool's flags (on main: ik_tool.cc's only).
+add_test(NAME cli.HelpShortListsEveryFlag
+  COMMAND ${CMAKE_COMMAND} -DIK_TOOL=$<TARGET_FILE:ik_tool>
+          -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_LIST_DIR}/helpshort_check.cmake)
+# Every ik_tool command in README.md and docs/ik_tool.md runs (on main the
+# obs.json example failed).
+add_test(NAME cli.DocumentedCommandsRun
+  COMMAND ${CMAKE_COMMAND} -DIK_TOOL=$<TARGET_FILE:ik_tool>
+          -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${_cli_dir}/docs_run
+          -P ${CMAKE_CURRENT_LIST_DIR}/docs_commands_check.cmake)
+set_tests_properties(cli.DocumentedCommandsRun PROPERTIES TIMEOUT 300)

@@ -360,6 +360,86 @@ TEST(LocalIkSolver, EveryMethodRunsAndDoesNotWorsenTheStart) {
   EXPECT_FALSE(LocalMethodFromString("newton", &parsed));
 }
 
+// Targets that only a pose outside the limits reaches: by default the limits
+// are constraints (the answer is inside them, reported angles wrapped into
+// their intervals); with hard_limits = false, the paper's penalty, the
+// answer trades limit violations for a lower f. On main the default was the
+// penalty.
+TEST(LocalIkSolver, LimitsAreConstraintsByDefault) {
+  const ProblemCase c = MakeCase("hand.json", 4, ObservedSet::kAll, 0.0);
+  Pose beyond = c.truth;
+  for (int d = 0; d < c.skeleton.num_dofs(); ++d) {
+    beyond.angles[d] = c.skeleton.dof(d).upper + 0.5;
+  }
+  Random random(2);
+  const Observations observations = SyntheticObservations(
+      c.skeleton, beyond, SelectObservedJoints(c.skeleton, ObservedSet::kAll),
+      0.0, &random);
+  LocalIkSolver::Options options;
+  EXPECT_TRUE(options.hard_limits);
+  options.num_starts = 3;
+  LocalIkSolver::Summary summary;
+  Pose pose;
+  LocalIkSolver::SolveFromRandomStarts(options, c.skeleton, observations, &pose,
+                                       &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_EQ(MaxLimitViolation(c.skeleton, pose), 0.0);
+  EXPECT_EQ(summary.max_limit_violation_rad, 0.0);
+  for (int d = 0; d < c.skeleton.num_dofs(); ++d) {
+    EXPECT_GE(pose.angles[d], c.skeleton.dof(d).lower);
+    EXPECT_LE(pose.angles[d], c.skeleton.dof(d).upper);
+  }
+  const double bounded_f = summary.objective_f_mm2;
+
+  options.hard_limits = false;
+  LocalIkSolver::SolveFromRandomStarts(options, c.skeleton, observations, &pose,
+                                       &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_GT(summary.max_limit_violation_rad, 1e-3);
+  EXPECT_LT(summary.objective_f_mm2, bounded_f);
+  EXPECT_NE(summary.BriefReport().find("penalty"), std::string::npos);
+}
+
+// A start outside the limits is moved in (Ceres rejects infeasible starts).
+TEST(LocalIkSolver, StartOutsideTheLimitsIsMovedIn) {
+  const ProblemCase c = MakeCase("hand.json", 6, ObservedSet::kAll, 0.0);
+  Pose pose = c.truth;
+  for (double& a : pose.angles) a += 3.0;
+  LocalIkSolver::Summary summary;
+  LocalIkSolver::Solve(LocalIkSolver::Options(), c.skeleton, c.observations,
+                       &pose, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_EQ(MaxLimitViolation(c.skeleton, pose), 0.0);
+}
+
+// The exact-fit count judges every target: one target 1 mm off among 21
+// exact ones gives an RMS cost (15) of about 0.2 mm but a max error near
+// 1 mm; with a tolerance between the two the fit is not exact (on main the
+// RMS decided and it was).
+TEST(LocalIkSolver, ExactFitUsesTheLargestPerJointError) {
+  const ProblemCase c = MakeCase("hand.json", 8, ObservedSet::kAll, 0.0);
+  Observations observations = c.observations;
+  const int tip = c.skeleton.FindJoint("index_tip");
+  for (JointObservation& o : observations.joints) {
+    if (o.joint == tip) o.position += Eigen::Vector3d(0.0, 0.0, 1.0);
+  }
+  LocalIkSolver::Options options;
+  options.num_starts = 1;
+  LocalIkSolver::Summary summary;
+  Pose pose = c.truth;
+  LocalIkSolver::Solve(options, c.skeleton, observations, &pose, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable());
+  const double tolerance = 0.5 * (summary.cost_mm + summary.max_error_mm);
+  ASSERT_LT(summary.cost_mm, tolerance);
+  ASSERT_GT(summary.max_error_mm, tolerance);
+  EXPECT_DOUBLE_EQ(summary.max_error_mm,
+                   MaxJointError(c.skeleton, observations, pose));
+  options.exact_fit_tolerance_mm = tolerance;
+  pose = c.truth;
+  LocalIkSolver::Solve(options, c.skeleton, observations, &pose, &summary);
+  EXPECT_EQ(summary.num_exact_starts, 0);
+}
+
 TEST(LocalIkSolver, SummaryBeforeASolve) {
   const LocalIkSolver::Summary summary;
   EXPECT_EQ(summary.cost_mm, -1.0);

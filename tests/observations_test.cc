@@ -62,9 +62,53 @@ TEST(Observations, LimitViolationByHand) {
   pose.angles = {2.5};
   EXPECT_NEAR(LimitViolationSquared(skeleton, pose), 0.25, kRoundOff);
   EXPECT_NEAR(MaxLimitViolation(skeleton, pose), 0.5, kRoundOff);
+  // -4 rad is the rotation of 2 pi - 4 = 2.283 rad, 0.283 rad above the
+  // upper limit 2: the penalty of eq. (16) sees 3 rad (it is not periodic),
+  // the true violation is 0.283 rad (on main MaxLimitViolation said 3).
   pose.angles = {-4.0};
   EXPECT_NEAR(LimitViolationSquared(skeleton, pose), 9.0, kRoundOff);
-  EXPECT_NEAR(MaxLimitViolation(skeleton, pose), 3.0, kRoundOff);
+  EXPECT_NEAR(MaxLimitViolation(skeleton, pose), 2.0 * M_PI - 4.0 - 2.0,
+              kRoundOff);
+}
+
+// The case: index_mcp.abduction = -335.06 deg is 24.94 deg, inside
+// [-20, 30] deg; on main this reported a violation of 315 deg.
+TEST(Observations, LimitViolationIsPeriodic) {
+  constexpr double kDeg = M_PI / 180.0;
+  const double lower = -20 * kDeg, upper = 30 * kDeg;
+  EXPECT_EQ(AngleLimitViolation(-335.06 * kDeg, lower, upper), 0.0);
+  EXPECT_NEAR(EquivalentAngleNearestLimits(-335.06 * kDeg, lower, upper),
+              24.94 * kDeg, kRoundOff);
+  // Outside every turn: the nearer end, either way round.
+  EXPECT_NEAR(AngleLimitViolation(100 * kDeg, lower, upper), 70 * kDeg,
+              kRoundOff);
+  EXPECT_NEAR(AngleLimitViolation(-170 * kDeg, lower, upper), 150 * kDeg,
+              kRoundOff);
+  EXPECT_NEAR(AngleLimitViolation(200 * kDeg, lower, upper), 140 * kDeg,
+              kRoundOff);
+  EXPECT_NEAR(EquivalentAngleNearestLimits(200 * kDeg, lower, upper),
+              -160 * kDeg, kRoundOff);
+  // Inside: unchanged, bit for bit (no fmod round-off).
+  EXPECT_EQ(EquivalentAngleNearestLimits(upper, lower, upper), upper);
+  EXPECT_EQ(EquivalentAngleNearestLimits(0.1234, lower, upper), 0.1234);
+}
+
+TEST(Observations, WrapAndProjectKeepOrMoveThePose) {
+  const Skeleton skeleton = TwoJoints();  // One DOF in [-1, 2].
+  Pose pose = Pose::Zero(skeleton);
+  pose.angles = {1.0 - 2.0 * M_PI};  // The rotation of 1 rad, inside.
+  Pose wrapped = pose;
+  WrapAnglesTowardLimits(skeleton, &wrapped);
+  EXPECT_NEAR(wrapped.angles[0], 1.0, kRoundOff);
+  // Same rotation: same positions.
+  Observations o;
+  o.joints = {Observe(2, {0, 10, 2}, 1.0)};
+  EXPECT_NEAR(ObjectiveF(skeleton, o, wrapped), ObjectiveF(skeleton, o, pose),
+              1e-9);
+  pose.angles = {2.5};
+  ProjectAnglesIntoLimits(skeleton, &pose);
+  EXPECT_EQ(pose.angles[0], 2.0);
+  EXPECT_EQ(MaxLimitViolation(skeleton, pose), 0.0);
 }
 
 TEST(ValidateObservations, Rules) {

@@ -335,6 +335,36 @@ TEST(SdpIkProblem, AddToProblemLetsUsersAddTheirOwnResiduals) {
   EXPECT_NEAR(angles[1], target, 0.02);
 }
 
+// AddToProblem's problem keeps the limits as constraints: a user's prior
+// pulling an angle past its limit stops at the limit (on main the problem had
+// only the penalty and the angle ended outside).
+TEST(SdpIkProblem, AddToProblemBoundsTheAnglesToTheirLimits) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  Pose truth;
+  const Observations observations =
+      Synthetic(skeleton, 5, ObservedSet::kAll, 0.0, &truth);
+  SdpIkProblem sdp_ik(&skeleton);
+  SdpIkProblem::Summary summary;
+  Pose pose;
+  ceres::Problem problem;
+  ASSERT_TRUE(sdp_ik.AddToProblem(observations, &pose, &problem, &summary));
+  const int mcp = skeleton.FindJoint("index_mcp");
+  double* angles = sdp_ik.JointAngles(mcp, &pose);
+  const DofInfo& flexion = skeleton.dof(skeleton.first_dof(mcp) + 1);
+  EXPECT_EQ(problem.GetParameterLowerBound(angles, 1), flexion.lower);
+  EXPECT_EQ(problem.GetParameterUpperBound(angles, 1), flexion.upper);
+  // A prior 0.5 rad beyond the upper limit, strong enough to win.
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnglePrior, 1, 2>(
+                               new AnglePrior(flexion.upper + 0.5)),
+                           nullptr, angles);
+  ceres::Solver::Options options;
+  ceres::Solver::Summary solver_summary;
+  ceres::Solve(options, &problem, &solver_summary);
+  EXPECT_LE(angles[1], flexion.upper);
+  EXPECT_NEAR(angles[1], flexion.upper, 1e-6);
+  EXPECT_EQ(MaxLimitViolation(skeleton, pose), 0.0);
+}
+
 TEST(SdpIkProblem, InvalidInputFailsWithAReason) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
   SdpIkProblem sdp_ik(&skeleton);

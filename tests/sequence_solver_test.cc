@@ -57,7 +57,8 @@ TEST(SequenceSolver, OptionsValidation) {
   SequenceSolver::Options options;
   std::string error;
   EXPECT_TRUE(options.IsValid(&error)) << error;
-  EXPECT_FALSE(options.local.hard_limits);
+  // Tracking keeps the limits as constraints by default (on main: false).
+  EXPECT_TRUE(options.local.hard_limits);
   options.num_threads = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("num_threads"), std::string::npos);
@@ -182,8 +183,7 @@ TEST(SequenceSolver, TracksSmoothHandMotionExactly) {
     EXPECT_LE(f.cost_mm, kExactMm) << "frame " << f.frame;
     EXPECT_NEAR(f.cost_mm, Cost15(skeleton, observations[f.frame], f.pose),
                 1e-12);
-    // The motion is within the limits, so the exact fit is too (to the
-    // round-off of the soft penalty's minimiser).
+    // The motion is within the limits, so the exact fit is too.
     EXPECT_LE(MaxLimitViolation(skeleton, f.pose), 1e-9);
     if (f.frame > 0) {
       EXPECT_EQ(f.method, SequenceMethod::kTracking) << "frame " << f.frame;
@@ -202,6 +202,47 @@ TEST(SequenceSolver, TracksSmoothHandMotionExactly) {
   EXPECT_LE(errors.max_mm, kRecoveredMm);
   EXPECT_FALSE(summary.BriefReport().empty());
   EXPECT_NE(summary.FullReport().find("exact fits"), std::string::npos);
+}
+
+// Observations of a motion pushed 0.6 rad past the limits of every DOF of
+// one finger: tracking with the default options keeps every frame inside the
+// limits (on main the eq. (16) penalty left the tracked frames outside), the
+// penalty (local.hard_limits = false) does not.
+TEST(SequenceSolver, TrackedFramesStayInsideTheLimitsByDefault) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  std::vector<Pose> motion = SmoothMotion(skeleton, 2, 10, 13);
+  const int index_pip = skeleton.FindJoint("index_pip");
+  ASSERT_GE(index_pip, 0);
+  for (Pose& pose : motion) {
+    for (int d = 0; d < skeleton.num_dofs(); ++d) {
+      if (skeleton.dof(d).joint == index_pip) {
+        pose.angles[d] = skeleton.dof(d).upper + 0.6;
+      }
+    }
+  }
+  const std::vector<Observations> observations = ObservationsFromMotion(
+      skeleton, motion, SelectObservedJoints(skeleton, ObservedSet::kAll), 0.0,
+      1);
+  for (bool hard : {true, false}) {
+    SequenceSolver::Options options;
+    options.chunk_size = 0;
+    options.local.hard_limits = hard;
+    std::vector<SequenceSolver::FrameReport> frames;
+    SequenceSolver::Summary summary;
+    SequenceSolver::Solve(options, skeleton, observations, &frames, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+    double worst = 0.0;
+    for (const SequenceSolver::FrameReport& f : frames) {
+      worst = std::max(worst, MaxLimitViolation(skeleton, f.pose));
+      EXPECT_NEAR(f.max_error_mm,
+                  MaxJointError(skeleton, observations[f.frame], f.pose), 0.0);
+    }
+    if (hard) {
+      EXPECT_LE(worst, 1e-9);
+    } else {
+      EXPECT_GT(worst, 1e-3);  // What the penalty trades for the fit.
+    }
+  }
 }
 
 // The same options give the same poses, bit for bit, on 1 and 2 threads;

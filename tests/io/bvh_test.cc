@@ -1,8 +1,10 @@
 #include "ceres_ik/io/bvh.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -465,6 +467,117 @@ TEST(BvhRoundTrip, ProjectHandAndBodySkeletons) {
         << error;
     RoundTripRandomPoses(skeleton, 30, 9, 1.0);
   }
+}
+
+// The frame lines of an exported BVH as numbers.
+std::vector<std::vector<double>> MotionValues(const std::string& text) {
+  std::vector<std::vector<double>> rows;
+  std::istringstream in(text.substr(text.find("Frame Time:")));
+  std::string line;
+  std::getline(in, line);  // "Frame Time: ..."
+  while (std::getline(in, line)) {
+    std::istringstream values(line);
+    std::vector<double> row;
+    for (double v; values >> v;) row.push_back(v);
+    if (!row.empty()) rows.push_back(row);
+  }
+  return rows;
+}
+
+// Largest change of columns [first, end) between consecutive rows (deg).
+double LargestStep(const std::vector<std::vector<double>>& rows, int first,
+                   int end) {
+  double largest = 0.0;
+  for (size_t f = 1; f < rows.size(); ++f) {
+    for (int c = first; c < end; ++c) {
+      largest = std::max(largest, std::fabs(rows[f][c] - rows[f - 1][c]));
+    }
+  }
+  return largest;
+}
+
+// Rotations that move by 2 degrees a frame must give channels that move by
+// about as much: a per-frame decomposition jumped 360 deg where z crosses
+// 180 and flipped all three (z, x, y) -> (z + 180, 180 - x, y + 180) where x
+// passes 90 (on main: steps of 360 and ~180 deg). The round trip stays exact.
+TEST(BvhExport, NoEulerFlipsBetweenFrames) {
+  const Skeleton skeleton = GeneralSkeleton();
+  constexpr double kStepRad = 2.0 * M_PI / 180.0;
+  const std::vector<Eigen::Vector3d> axes = {
+      Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(),
+      Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 2, 3).normalized()};
+  for (const Eigen::Vector3d& axis : axes) {
+    std::vector<Pose> poses;
+    for (int f = 0; f <= 360; ++f) {
+      Pose pose = Pose::Zero(skeleton);
+      // A tilt, so that the sweep about x is not only through the
+      // singularity at exactly x = 90 deg.
+      pose.world_R_root =
+          Eigen::AngleAxisd(f * kStepRad / 2, axis) *
+          Eigen::AngleAxisd(0.1, Eigen::Vector3d(0, 1, 1).normalized());
+      poses.push_back(pose);
+    }
+    std::string text, error;
+    ASSERT_TRUE(
+        FormatBvh(skeleton, poses, 1.0 / 30, BvhExportOptions(), &text, &error))
+        << error;
+    const std::vector<std::vector<double>> rows = MotionValues(text);
+    ASSERT_EQ(rows.size(), poses.size());
+    // Root channels 3..5 (Z, X, Y rotation). Each step moves the rotation
+    // by 1 degree; Euler angles may move a few times that away from the
+    // singularity, never by a turn or a flip.
+    EXPECT_LT(LargestStep(rows, 3, 6), 10.0) << axis.transpose();
+    Skeleton imported;
+    BvhMotion motion;
+    ASSERT_TRUE(ParseBvh(text, "export.bvh", BvhImportOptions(), &imported,
+                         &motion, &error))
+        << error;
+    std::map<std::string, std::string> rename;
+    for (int j = 1; j < skeleton.num_joints(); ++j) {
+      if (skeleton.IsEndEffector(j) && skeleton.num_dofs_of(j) == 0) {
+        rename[skeleton.joint(j).name] =
+            skeleton.joint(skeleton.parent(j)).name + "_end";
+      }
+    }
+    double worst = 0.0;
+    for (size_t f = 0; f < poses.size(); ++f) {
+      worst = std::max(worst, MaxFkDifference(skeleton, poses[f], imported,
+                                              motion.poses[f], rename));
+    }
+    EXPECT_LT(worst, kFkToleranceMm);
+  }
+}
+
+// A full-turn DOF written directly (one channel) crosses its interval's end
+// (+-180 deg) without a 360 deg step.
+TEST(BvhExport, FullTurnChannelIsUnwrapped) {
+  const std::string hierarchy =
+      "HIERARCHY\nROOT hips\n{\n  OFFSET 0 0 0\n"
+      "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+      "Yrotation\n  JOINT knee\n  {\n    OFFSET 0 -40 0\n"
+      "    CHANNELS 1 Xrotation\n    End Site\n    {\n"
+      "      OFFSET 0 -40 0\n    }\n  }\n}\nMOTION\nFrames: 0\n"
+      "Frame Time: 0.033333\n";
+  Skeleton skeleton;
+  std::string error;
+  ASSERT_TRUE(ParseBvh(hierarchy, "knee.bvh", BvhImportOptions(), &skeleton,
+                       nullptr, &error))
+      << error;
+  ASSERT_EQ(skeleton.num_dofs(), 1);
+  std::vector<Pose> poses;
+  for (double deg = 170.0; deg <= 190.0; deg += 2.0) {
+    Pose pose = Pose::Zero(skeleton);
+    // As the solvers report it: wrapped into [-180, 180].
+    pose.angles[0] = std::remainder(deg * M_PI / 180.0, 2.0 * M_PI);
+    poses.push_back(pose);
+  }
+  std::string text;
+  ASSERT_TRUE(
+      FormatBvh(skeleton, poses, 1.0 / 30, BvhExportOptions(), &text, &error))
+      << error;
+  const std::vector<std::vector<double>> rows = MotionValues(text);
+  ASSERT_EQ(rows.size(), poses.size());
+  EXPECT_NEAR(LargestStep(rows, 6, 7), 2.0, 1e-9);
 }
 
 TEST(BvhExport, RejectsInvalidInput) {
