@@ -56,6 +56,40 @@ bool SolveBySdp(const Observations& observations, SdpIkProblem* sdp_ik,
   return true;
 }
 
+// The warm-started solve of one frame from `pose` (in/out). With
+// local.hard_limits the result satisfies the limits exactly, by the
+// mechanism SDP-IK's refinement uses: Levenberg-Marquardt on the eq. (16)
+// penalty first, and only if that ends outside the limits, the pose moved
+// into them and polished with the angles bounded. Bounds from the start made
+// LM stall where a limit is active (ik_bench --tracking_frames=2000, hand,
+// end effectors observed: 628 reseeds and 1799/2000 exact fits against 0
+// and 2000 with the penalty first); inside the limits the penalty is 0, so
+// a penalty answer inside them is the bounded problem's answer too.
+void TrackFrame(const SequenceSolver::Options& options,
+                const Skeleton& skeleton, const Observations& observations,
+                Pose* pose, LocalIkSolver::Summary* summary) {
+  LocalIkSolver::Options penalty = options.local;
+  penalty.hard_limits = false;
+  LocalIkSolver::Solve(penalty, skeleton, observations, pose, summary);
+  if (!options.local.hard_limits || !summary->IsSolutionUsable()) return;
+  // Converged outside by round-off only (1e-9 rad moves a 1 m lever by
+  // 1e-6 mm): clamped, no second solve.
+  constexpr double kRoundOffRad = 1e-9;
+  if (summary->max_limit_violation_rad <= kRoundOffRad) {
+    if (summary->max_limit_violation_rad > 0.0) {
+      ProjectAnglesIntoLimits(skeleton, pose);
+      summary->cost_mm = Cost15(skeleton, observations, *pose);
+      summary->max_error_mm = MaxJointError(skeleton, observations, *pose);
+      summary->max_limit_violation_rad = 0.0;
+    }
+    summary->hard_limits = true;
+    return;
+  }
+  const double penalty_ms = summary->time_ms;
+  LocalIkSolver::Solve(options.local, skeleton, observations, pose, summary);
+  summary->time_ms += penalty_ms;
+}
+
 // The frames [begin, end) of one chunk, in order (file comment of the
 // header). Writes only (*frames)[begin .. end - 1].
 void SolveChunk(const SequenceSolver::Options& options,
@@ -91,8 +125,8 @@ void SolveChunk(const SequenceSolver::Options& options,
     if (have_previous && !options.sdp_every_frame) {
       Pose tracked = previous;
       LocalIkSolver::Summary local_summary;
-      LocalIkSolver::Solve(options.local, skeleton, frame_observations,
-                           &tracked, &local_summary);
+      TrackFrame(options, skeleton, frame_observations, &tracked,
+                 &local_summary);
       if (local_summary.IsSolutionUsable()) {
         report.tracking_cost_mm = local_summary.cost_mm;
         const double threshold =

@@ -17,10 +17,12 @@
 //   * the chunk's first frame by SDP-IK (SdpIkProblem, sdp_ik_problem.h):
 //     initialisation-free, certified when the relaxation is tight;
 //   * every other frame by the local solver warm-started from the previous
-//     frame's pose (LocalIkSolver::Solve with the angles bounded to their
-//     limits by default, so every frame's pose is inside them; with
-//     local.hard_limits = false the limits are only eq. (16)'s penalty, the
-//     paper's local IK, and tracked poses may leave them);
+//     frame's pose (LocalIkSolver::Solve). By default (local.hard_limits)
+//     the pose satisfies the limits exactly: LM on eq. (16)'s penalty
+//     first, and where that ends outside the limits, a polish with the
+//     angles bounded from the pose moved into them (as SDP-IK refines);
+//     with local.hard_limits = false only the penalty, the paper's local
+//     IK, and tracked poses may leave the limits;
 //   * a warm-started frame whose cost (15) exceeds the reseed threshold
 //
 //       tau = reseed_absolute_mm                   if m <= reseed_absolute_mm

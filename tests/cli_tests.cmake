@@ -189,7 +189,7 @@ ceres_ik_cli_test(MotionFrameOutOfRange EXPECT fail
   ARGS "--motion=${_cli_dir}/far_frame.bvh|--observe=all|--noprogress"
   STDERR_REGEX "1 frame.s. failed")
 ceres_ik_cli_test(UnwritableOutput EXPECT fail
-  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=1|--output=${_cli_dir}/no_such_dir/out.json"
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--num_starts=1|--output=${_cli_dir}/no_such_dir/out.json"
   STDERR_REGEX "out.json: cannot write")
 
 # ---- Good input. ----
@@ -292,13 +292,13 @@ ceres_ik_cli_test(JsonIntegers EXPECT ok
 # --quiet drops the per-frame lines.
 ceres_ik_cli_test(MultiFrameSummaryQuiet EXPECT ok
   ARGS "--skeleton=data/hand.json|--observations=data/hand_observations.json|--frames=0:5:2|--quiet"
-  STDOUT_REGEX "3 frame.s. from file data/hand_observations.json\nik_tool: summary: 3 frames .0 failed., [0-9]+ certified, cost median [0-9.e+-]+ p90 [0-9.e+-]+ max [0-9.e+-]+ mm, max per-joint error [0-9.e+-]+ mm.*frame time median [0-9.e+-]+ p90 [0-9.e+-]+ ms"
+  STDOUT_REGEX "3 frame.s. from file data/hand_observations.json\nik_tool: summary: 3 frame.s. .0 failed., [0-9]+ certified, cost median [0-9.e+-]+ p90 [0-9.e+-]+ max [0-9.e+-]+ mm, max per-joint error [0-9.e+-]+ mm.*frame time median [0-9.e+-]+ p90 [0-9.e+-]+ ms"
   STDOUT_NOT_REGEX "\nframe [0-9]+:")
 # Sequence mode on a real file: no "observe=file, noise r_max 0 mm" label,
 # per-frame certified and integer chunk in the JSON.
 ceres_ik_cli_test(SequenceFileLabels EXPECT ok
   ARGS "--skeleton=data/hand.json|--observations=data/hand_observations.json|--sequence|--noprogress|--output=${_cli_dir}/sequence_file.json"
-  STDOUT_REGEX "5 frame.s. from file data/hand_observations.json\n.*ik_tool: summary: 5 frames .0 failed., [0-9]+ certified, cost median .*0 outside the limits"
+  STDOUT_REGEX "5 frame.s. from file data/hand_observations.json\n.*ik_tool: summary: 5 frame.s. .0 failed., [0-9]+ certified, cost median .*0 outside the limits"
   STDOUT_NOT_REGEX "observe=file|noise r_max 0 mm|exact"
   OUTPUT ${_cli_dir}/sequence_file.json
   OUTPUT_REGEX "\"method\": \"sequence\".*\"certified\": (true|false),.*\"chunk\": 0,")

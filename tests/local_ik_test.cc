@@ -176,7 +176,8 @@ TEST(LocalIkSolver, BestOfKIsNoWorseThanEveryStart) {
     int exact = 0;
     for (const LocalIkSolver::StartReport& s : summary.starts) {
       EXPECT_LE(summary.cost_mm, s.cost_mm) << file;
-      exact += s.cost_mm <= options.exact_fit_tolerance_mm ? 1 : 0;
+      // Exact fits judge every target: the largest per-joint error.
+      exact += s.max_error_mm <= options.exact_fit_tolerance_mm ? 1 : 0;
     }
     EXPECT_EQ(summary.cost_mm, summary.starts[summary.best_start].cost_mm);
     EXPECT_EQ(summary.num_exact_starts, exact);
@@ -341,6 +342,9 @@ TEST(LocalIkSolver, EveryMethodRunsAndDoesNotWorsenTheStart) {
   for (LocalMethod method : methods) {
     LocalIkSolver::Options options;
     options.method = method;
+    // Ceres' line search takes no bounds: the penalty of eq. (16) only.
+    options.hard_limits = method == LocalMethod::kLevenbergMarquardt ||
+                          method == LocalMethod::kDogleg;
     // Line search runs 100 x max_iterations iterations; keep it short.
     options.max_iterations = 20;
     Pose pose = start;

@@ -296,6 +296,10 @@ TEST(SequenceSolver, ReseedsWhenTheWarmStartFails) {
       skeleton, motion, SelectObservedJoints(skeleton, ObservedSet::kAll), 0.0,
       1);
   SequenceSolver::Options options;
+  // A short warm-started solve, so that it misses from an unrelated pose
+  // (with 50 iterations for the penalty and 50 for the bounded polish it
+  // reached every one of these exact fits).
+  options.local.max_iterations = 5;
   std::vector<SequenceSolver::FrameReport> frames;
   SequenceSolver::Summary summary;
   SequenceSolver::Solve(options, skeleton, observations, &frames, &summary);

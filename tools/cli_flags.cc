@@ -138,10 +138,10 @@ const std::vector<Rule>& Rules() {
        "it applies to a .bvh --skeleton or --motion in sequence mode"},
       {"calibrated_skeleton",
        [](const Mode&) { return Value("calibrate_bones") == "true"; },
-       "it applies to --calibrate_bones"},
+       "it needs --calibrate_bones"},
       {"calibration_prior",
        [](const Mode&) { return Value("calibrate_bones") == "true"; },
-       "it applies to --calibrate_bones"},
+       "it needs --calibrate_bones"},
   };
   return rules;
 }

@@ -46,7 +46,7 @@ std::string RunSummaryLine(const std::vector<FrameStats>& frames,
   std::sort(times.begin(), times.end());
   char buffer[768];
   int n = std::snprintf(buffer, sizeof(buffer),
-                        "ik_tool: summary: %zu frames (%d failed), %d "
+                        "ik_tool: summary: %zu frame(s) (%d failed), %d "
                         "certified",
                         frames.size(), failed, certified);
   auto append = [&](const char* format, auto... values) {

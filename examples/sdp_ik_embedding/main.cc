@@ -1,8 +1,9 @@
 // SdpIkProblem inside your own Ceres problem (use (b) of
 // ceres_ik/sdp_ik_problem.h): the SDP finds the globally best pose for the 3D
 // joint observations, AddToProblem puts that pose, its FK residuals and the
-// limit penalty into a ceres::Problem you own, you add your own residuals on
-// the same parameter blocks and call ceres::Solve once.
+// limit penalty (angles bounded to their limits) into a ceres::Problem you
+// own, you add your own residuals on the same parameter blocks and call
+// ceres::Solve once.
 //
 // A two-frame synthetic hand sequence (data/hand.json), one SDP solve each:
 //

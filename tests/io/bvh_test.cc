@@ -524,9 +524,10 @@ TEST(BvhExport, NoEulerFlipsBetweenFrames) {
     const std::vector<std::vector<double>> rows = MotionValues(text);
     ASSERT_EQ(rows.size(), poses.size());
     // Root channels 3..5 (Z, X, Y rotation). Each step moves the rotation
-    // by 1 degree; Euler angles may move a few times that away from the
-    // singularity, never by a turn or a flip.
-    EXPECT_LT(LargestStep(rows, 3, 6), 10.0) << axis.transpose();
+    // by 1 degree; Euler angles move faster near the singularity (the sweep
+    // about x passes 0.1 rad from it: 14 deg steps), but a flip or a turn
+    // is >= 180 deg.
+    EXPECT_LT(LargestStep(rows, 3, 6), 45.0) << axis.transpose();
     Skeleton imported;
     BvhMotion motion;
     ASSERT_TRUE(ParseBvh(text, "export.bvh", BvhImportOptions(), &imported,
