@@ -60,11 +60,13 @@ bool SolveBySdp(const Observations& observations, SdpIkProblem* sdp_ik,
 // local.hard_limits the result satisfies the limits exactly, by the
 // mechanism SDP-IK's refinement uses: Levenberg-Marquardt on the eq. (16)
 // penalty first, and only if that ends outside the limits, the pose moved
-// into them and polished with the angles bounded. Bounds from the start made
-// LM stall where a limit is active (ik_bench --tracking_frames=2000, hand,
-// end effectors observed: 628 reseeds and 1799/2000 exact fits against 0
-// and 2000 with the penalty first); inside the limits the penalty is 0, so
-// a penalty answer inside them is the bounded problem's answer too.
+// into them and polished with the angles bounded. Inside the limits the
+// penalty is 0, so a penalty answer inside them is the bounded problem's
+// answer too. Bounds from the start made LM stall where a limit is active:
+// ik_bench --tracking_frames=2000 (load 7-9 on 2 cores), hand with the end
+// effectors observed, 628 reseeds, 1799/2000 exact, 95 tracked frames/s;
+// penalty first 8 reseeds, 1999/2000, 1406 frames/s; body, all observed,
+// 123 against 335 frames/s (the penalty alone: 325).
 void TrackFrame(const SequenceSolver::Options& options,
                 const Skeleton& skeleton, const Observations& observations,
                 Pose* pose, LocalIkSolver::Summary* summary) {

@@ -41,10 +41,16 @@ if(CMAKE_SCRIPT_MODE_FILE)
         message(FATAL_ERROR "--output file ${OUTPUT} was not written")
       endif()
       file(READ "${OUTPUT}" json)
+      # Several frames: the fields are checked on the first.
+      set(at "")
+      string(JSON num_frames ERROR_VARIABLE no_frames LENGTH "${json}" frames)
+      if(NOT no_frames)
+        set(at frames 0)
+      endif()
       foreach(check "cost_mm;NUMBER" "status;STRING" "timings_ms;OBJECT")
         list(GET check 0 key)
         list(GET check 1 want)
-        string(JSON type ERROR_VARIABLE json_error TYPE "${json}" ${key})
+        string(JSON type ERROR_VARIABLE json_error TYPE "${json}" ${at} ${key})
         if(json_error)
           message(FATAL_ERROR "${OUTPUT}: '${key}': ${json_error}")
         endif()
@@ -52,11 +58,11 @@ if(CMAKE_SCRIPT_MODE_FILE)
           message(FATAL_ERROR "${OUTPUT}: '${key}' is ${type}, expected ${want}")
         endif()
       endforeach()
-      string(JSON cost GET "${json}" cost_mm)
+      string(JSON cost GET "${json}" ${at} cost_mm)
       if(cost LESS 0)
         message(FATAL_ERROR "${OUTPUT}: cost_mm = ${cost} < 0")
       endif()
-      string(JSON num_timings LENGTH "${json}" timings_ms)
+      string(JSON num_timings LENGTH "${json}" ${at} timings_ms)
       if(num_timings LESS 1)
         message(FATAL_ERROR "${OUTPUT}: timings_ms is empty")
       endif()
@@ -141,7 +147,7 @@ ceres_ik_cli_test(UnknownMethod EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=newton"
   STDERR_REGEX "--method.*newton")
 ceres_ik_cli_test(UnknownLocalMethod EXPECT fail
-  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--local_method=gauss"
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--local_method=gauss"
   STDERR_REGEX "--local_method.*gauss")
 ceres_ik_cli_test(ZeroStarts EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=0"

@@ -112,12 +112,12 @@ endfunction()
 
 ceres_ik_sequence_cli_test(SequenceBvhMotion EXPECT ok
   ARGS "--motion=${_seq_dir}/arm.bvh|--noprogress|--threads=2|--chunk_frames=3|--output=${_seq_dir}/arm_fit.json|--output_csv=${_seq_dir}/arm_fit.csv|--output_bvh=${_seq_dir}/arm_fit.bvh"
-  STDOUT_REGEX "Sequence: 6 frames \\(2 SDP-IK.*100.0% <= .*recovered joints vs recorded: mean"
+  STDOUT_REGEX "recovered joints vs recorded: mean.*summary: 6 frame.s. .0 failed.*, 6 exact .*2 SDP-IK, 4 tracked"
   JSON ${_seq_dir}/arm_fit.json NUM_FRAMES 6
   FILES "${_seq_dir}/arm_fit.csv|${_seq_dir}/arm_fit.bvh")
 ceres_ik_sequence_cli_test(SequenceFramesAndSdpEveryFrame EXPECT ok
   ARGS "--motion=${_seq_dir}/arm.bvh|--noprogress|--frames=1:6:2|--sdp_every_frame|--observe=end|--output=${_seq_dir}/arm_sdp.json"
-  STDOUT_REGEX "Sequence: 3 frames \\(3 SDP-IK, 0 tracked"
+  STDOUT_REGEX "summary: 3 frame.s. .0 failed.*3 SDP-IK, 0 tracked"
   JSON ${_seq_dir}/arm_sdp.json NUM_FRAMES 3)
 ceres_ik_sequence_cli_test(SequenceCalibrateBones EXPECT ok
   ARGS "--motion=${_seq_dir}/arm.bvh|--noprogress|--calibrate_bones|--calibrated_skeleton=${_seq_dir}/arm_calibrated.json"
