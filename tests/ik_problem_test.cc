@@ -80,9 +80,14 @@ TEST(AddIkProblem, BlocksAndManifold) {
       const double* angles = pose.angles.data() + skeleton.first_dof(j);
       ASSERT_TRUE(problem.HasParameterBlock(angles));
       EXPECT_EQ(problem.ParameterBlockSize(angles), skeleton.num_dofs_of(j));
-      // Soft limits only by default.
+      // The limits are bounds by default (on main: the penalty only).
+      const DofInfo& dof = skeleton.dof(skeleton.first_dof(j));
       EXPECT_EQ(problem.GetParameterLowerBound(angles, 0),
-                -std::numeric_limits<double>::max());
+                IsFullCircle(dof) ? -std::numeric_limits<double>::max()
+                                  : dof.lower);
+      EXPECT_EQ(problem.GetParameterUpperBound(angles, 0),
+                IsFullCircle(dof) ? std::numeric_limits<double>::max()
+                                  : dof.upper);
     }
   }
 }

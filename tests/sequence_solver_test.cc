@@ -300,6 +300,8 @@ TEST(SequenceSolver, ReseedsWhenTheWarmStartFails) {
   // (with 50 iterations for the penalty and 50 for the bounded polish it
   // reached every one of these exact fits).
   options.local.max_iterations = 5;
+  // Exact data: every frame that is not an exact fit is re-solved.
+  options.reseed_absolute_mm = kExactMm;
   std::vector<SequenceSolver::FrameReport> frames;
   SequenceSolver::Summary summary;
   SequenceSolver::Solve(options, skeleton, observations, &frames, &summary);
