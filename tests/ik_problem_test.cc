@@ -82,12 +82,12 @@ TEST(AddIkProblem, BlocksAndManifold) {
       EXPECT_EQ(problem.ParameterBlockSize(angles), skeleton.num_dofs_of(j));
       // The limits are bounds by default (on main: the penalty only).
       const DofInfo& dof = skeleton.dof(skeleton.first_dof(j));
-      EXPECT_EQ(problem.GetParameterLowerBound(angles, 0),
-                IsFullCircle(dof) ? -std::numeric_limits<double>::max()
-                                  : dof.lower);
-      EXPECT_EQ(problem.GetParameterUpperBound(angles, 0),
-                IsFullCircle(dof) ? std::numeric_limits<double>::max()
-                                  : dof.upper);
+      EXPECT_EQ(
+          problem.GetParameterLowerBound(angles, 0),
+          IsFullCircle(dof) ? -std::numeric_limits<double>::max() : dof.lower);
+      EXPECT_EQ(
+          problem.GetParameterUpperBound(angles, 0),
+          IsFullCircle(dof) ? std::numeric_limits<double>::max() : dof.upper);
     }
   }
 }
