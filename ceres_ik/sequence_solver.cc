@@ -62,11 +62,13 @@ bool SolveBySdp(const Observations& observations, SdpIkProblem* sdp_ik,
 // penalty first, and only if that ends outside the limits, the pose moved
 // into them and polished with the angles bounded. Inside the limits the
 // penalty is 0, so a penalty answer inside them is the bounded problem's
-// answer too. Bounds from the start made LM stall where a limit is active:
-// ik_bench --tracking_frames=2000 (load 7-9 on 2 cores), hand with the end
-// effectors observed, 628 reseeds, 1799/2000 exact, 95 tracked frames/s;
-// penalty first 8 reseeds, 1999/2000, 1406 frames/s; body, all observed,
-// 123 against 335 frames/s (the penalty alone: 325).
+// answer too. Bounds from the start made LM stall where a limit is active
+// (ik_bench --tracking_frames=2000, hand, end effectors observed: 628
+// reseeds and 1799/2000 exact fits; penalty first: 8 reseeds, 1999/2000,
+// as the penalty alone's 5 and 1999/2000, which left 2 frames outside the
+// limits). Rates in one run at load ~7 on 2 cores, penalty first against
+// the penalty alone: hand all / end 4035 / 4677 against 4004 / 5308, body
+// all / end 2105 / 1937 against 1888 / 2140 tracked frames/s.
 void TrackFrame(const SequenceSolver::Options& options,
                 const Skeleton& skeleton, const Observations& observations,
                 Pose* pose, LocalIkSolver::Summary* summary) {
