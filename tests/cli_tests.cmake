@@ -321,3 +321,19 @@ add_test(NAME cli.DocumentedCommandsRun
           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${_cli_dir}/docs_run
           -P ${CMAKE_CURRENT_LIST_DIR}/docs_commands_check.cmake)
 set_tests_properties(cli.DocumentedCommandsRun PROPERTIES TIMEOUT 300)
+
+# --evaluate_pose judges a given pose (here HandSdpIk's result) without
+# solving: the same certificate, and a verdict for a pose moved outside.
+set_tests_properties(cli.HandSdpIk PROPERTIES FIXTURES_SETUP hand_sdp_ik_result)
+ceres_ik_cli_test(EvaluatePoseOfAResultFile EXPECT ok
+  ARGS "--skeleton=data/hand.json|--synthetic_seed=2|--observe=all|--evaluate_pose=${_cli_dir}/hand_sdp_ik.json|--output=${_cli_dir}/evaluated.json"
+  STDOUT_REGEX "frame 0: check: Pose: cost [0-9.e+-]+ mm.*within limits.*: certified\n"
+  OUTPUT ${_cli_dir}/evaluated.json
+  OUTPUT_REGEX "\"status\": \"evaluated\",\n  \"certified\": true,")
+set_tests_properties(cli.EvaluatePoseOfAResultFile PROPERTIES
+  FIXTURES_REQUIRED hand_sdp_ik_result)
+ceres_ik_cli_test(EvaluatePoseNeedsOnePerFrame EXPECT fail
+  ARGS "--skeleton=data/hand.json|--observations=data/hand_observations.json|--evaluate_pose=${_cli_dir}/hand_sdp_ik.json"
+  STDERR_REGEX "has 1 pose.s. for 5 frame.s.")
+set_tests_properties(cli.EvaluatePoseNeedsOnePerFrame PROPERTIES
+  FIXTURES_REQUIRED hand_sdp_ik_result)

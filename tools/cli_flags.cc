@@ -34,9 +34,10 @@ struct Mode {
   bool synthetic = false;  // Single frame without --observations.
   bool local = false;      // Single frame, --method=local.
   bool sdp_every_frame = false;
-  bool penalty = false;  // --limits=penalty.
-  bool bvh = false;      // A .bvh skeleton or motion.
-  std::string name;      // For messages.
+  bool penalty = false;   // --limits=penalty.
+  bool bvh = false;       // A .bvh skeleton or motion.
+  bool evaluate = false;  // --evaluate_pose: nothing is solved locally.
+  std::string name;       // For messages.
 };
 
 Mode CurrentMode() {
@@ -46,6 +47,7 @@ Mode CurrentMode() {
                   Value("calibrate_bones") == "true";
   mode.synthetic = !mode.sequence && Value("observations").empty();
   mode.local = !mode.sequence && Value("method") == "local";
+  mode.evaluate = !mode.sequence && !Value("evaluate_pose").empty();
   mode.sdp_every_frame = mode.sequence && Value("sdp_every_frame") == "true";
   mode.penalty = Value("limits") == "penalty";
   mode.bvh =
@@ -58,6 +60,7 @@ Mode CurrentMode() {
     mode.name = std::string("single frames with --method=") +
                 (mode.local ? "local" : "sdp_ik");
     if (mode.synthetic) mode.name += " on a synthetic pose";
+    if (mode.evaluate) mode.name += " with --evaluate_pose";
   }
   return mode;
 }
@@ -84,26 +87,32 @@ const std::vector<Rule>& Rules() {
        "per frame"},
       {"export_sdpa", [](const Mode& m) { return !m.sequence && !m.local; },
        "it applies to single frames with --method=sdp_ik"},
+      {"evaluate_pose", [](const Mode& m) { return !m.sequence; },
+       "it applies to single frames"},
       {"svg", [](const Mode& m) { return !m.sequence; },
        "it applies to single frames"},
-      {"local_method", [](const Mode& m) { return m.local; },
-       "it applies to --method=local"},
-      {"num_starts", [](const Mode& m) { return m.local; },
-       "it applies to --method=local"},
+      {"local_method", [](const Mode& m) { return m.local && !m.evaluate; },
+       "it applies to --method=local, which solves nothing with "
+       "--evaluate_pose"},
+      {"num_starts", [](const Mode& m) { return m.local && !m.evaluate; },
+       "it applies to --method=local, which solves nothing with "
+       "--evaluate_pose"},
       {"max_iterations",
        [](const Mode& m) {
-         return m.local || (m.sequence && !m.sdp_every_frame);
+         return (m.local && !m.evaluate) || (m.sequence && !m.sdp_every_frame);
        },
        "it applies to --method=local and to tracked sequence frames"},
       {"lambda",
        [](const Mode& m) {
-         return m.penalty && (m.local || (m.sequence && !m.sdp_every_frame));
+         return m.penalty && ((m.local && !m.evaluate) ||
+                              (m.sequence && !m.sdp_every_frame));
        },
        "the penalty weight applies with --limits=penalty (--method=local or "
        "tracking); with bounds the penalty is 0 inside the limits"},
       {"limits",
        [](const Mode& m) {
-         return !m.penalty || m.local || (m.sequence && !m.sdp_every_frame);
+         return !m.penalty || (m.local && !m.evaluate) ||
+                (m.sequence && !m.sdp_every_frame);
        },
        "--limits=penalty applies to --method=local and tracking; SDP-IK always "
        "bounds the angles"},

@@ -30,6 +30,7 @@
 #include "tools/ik_output.h"
 #include "tools/ik_run_summary.h"
 #include "tools/ik_sequence.h"
+#include "tools/pose_file.h"
 #include "tools/sdp_ik_flags.h"
 #include "tools/svg.h"
 
@@ -81,6 +82,12 @@ DEFINE_double(exact_mm, 0.01,
               "exact (mm): every target, not the RMS cost (15).");
 DEFINE_string(output, "", "Write the result as JSON to this file.");
 DEFINE_bool(full_report, false, "Print the full report of every frame.");
+DEFINE_string(evaluate_pose, "",
+              "Judge the pose(s) of this ik_tool result file (root and dofs; "
+              "one per frame) against the observations and limits instead "
+              "of solving: f, cost, per-joint errors, limit violation, and "
+              "with --method=sdp_ik whether SDP-IK's lower bound certifies "
+              "it (status 'evaluated').");
 DEFINE_bool(quiet, false,
             "No per-frame lines: only the header, the summary and errors.");
 DEFINE_string(svg, "",
@@ -248,6 +255,20 @@ int Run() {
   } else {
     return Fail("give --observations=FILE or --synthetic_seed=N");
   }
+  // --evaluate_pose: one given pose per frame to be judged.
+  std::vector<Pose> given_poses;
+  if (!FLAGS_evaluate_pose.empty()) {
+    if (!LoadPosesFromResultFile(ResolveDataPath(FLAGS_evaluate_pose), skeleton,
+                                 &given_poses, &error)) {
+      return Fail(error);
+    }
+    if (given_poses.size() != frames.size()) {
+      return Fail("--evaluate_pose=" + FLAGS_evaluate_pose + " has " +
+                  std::to_string(given_poses.size()) + " pose(s) for " +
+                  std::to_string(frames.size()) + " frame(s)");
+    }
+  }
+  const bool evaluate = !given_poses.empty();
   const double setup_ms = MillisecondsSince(start);
 
   std::printf(
@@ -310,7 +331,7 @@ int Run() {
         }
       }
       if (FLAGS_full_report) std::printf("%s", summary.FullReport().c_str());
-    } else {
+    } else if (!evaluate) {
       LocalIkSolver::Summary summary;
       LocalIkSolver::SolveFromRandomStarts(
           options, skeleton, frame.observations, &result.pose, &summary);
@@ -331,6 +352,12 @@ int Run() {
                     static_cast<int>(frame.observations.joints.size()));
       }
       if (FLAGS_full_report) std::printf("%s", summary.FullReport().c_str());
+    }
+    if (evaluate) {
+      // The given pose replaces the solver's; SDP-IK's run only gave the
+      // bound it is judged by.
+      result.pose = given_poses[results.size()];
+      result.status = "evaluated";
     }
     // The returned pose judged on its own (pose_evaluation.h): the same
     // numbers whichever solver produced it.

@@ -3,6 +3,7 @@
 add_executable(ik_tool ${CMAKE_CURRENT_LIST_DIR}/ik_tool.cc
                        ${CMAKE_CURRENT_LIST_DIR}/cli_flags.cc
                        ${CMAKE_CURRENT_LIST_DIR}/ik_run_summary.cc
+                       ${CMAKE_CURRENT_LIST_DIR}/pose_file.cc
                        ${CMAKE_CURRENT_LIST_DIR}/ik_output.cc
                        ${CMAKE_CURRENT_LIST_DIR}/ik_sequence.cc
                        ${CMAKE_CURRENT_LIST_DIR}/sdp_ik_flags.cc
