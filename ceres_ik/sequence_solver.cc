@@ -56,6 +56,44 @@ bool SolveBySdp(const Observations& observations, SdpIkProblem* sdp_ik,
   return true;
 }
 
+// The warm-started solve of one frame from `pose` (in/out). With
+// local.hard_limits the result satisfies the limits exactly, by the
+// mechanism SDP-IK's refinement uses: Levenberg-Marquardt on the eq. (16)
+// penalty first, and only if that ends outside the limits, the pose moved
+// into them and polished with the angles bounded. Inside the limits the
+// penalty is 0, so a penalty answer inside them is the bounded problem's
+// answer too. Bounds from the start made LM stall where a limit is active
+// (ik_bench --tracking_frames=2000, hand, end effectors observed: 628
+// reseeds and 1799/2000 exact fits; penalty first: 8 reseeds, 1999/2000,
+// as the penalty alone's 5 and 1999/2000, which left 2 frames outside the
+// limits). Rates in one run at load ~7 on 2 cores, penalty first against
+// the penalty alone: hand all / end 4035 / 4677 against 4004 / 5308, body
+// all / end 2105 / 1937 against 1888 / 2140 tracked frames/s.
+void TrackFrame(const SequenceSolver::Options& options,
+                const Skeleton& skeleton, const Observations& observations,
+                Pose* pose, LocalIkSolver::Summary* summary) {
+  LocalIkSolver::Options penalty = options.local;
+  penalty.hard_limits = false;
+  LocalIkSolver::Solve(penalty, skeleton, observations, pose, summary);
+  if (!options.local.hard_limits || !summary->IsSolutionUsable()) return;
+  // Converged outside by round-off only (1e-9 rad moves a 1 m lever by
+  // 1e-6 mm): clamped, no second solve.
+  constexpr double kRoundOffRad = 1e-9;
+  if (summary->max_limit_violation_rad <= kRoundOffRad) {
+    if (summary->max_limit_violation_rad > 0.0) {
+      ProjectAnglesIntoLimits(skeleton, pose);
+      summary->cost_mm = Cost15(skeleton, observations, *pose);
+      summary->max_error_mm = MaxJointError(skeleton, observations, *pose);
+      summary->max_limit_violation_rad = 0.0;
+    }
+    summary->hard_limits = true;
+    return;
+  }
+  const double penalty_ms = summary->time_ms;
+  LocalIkSolver::Solve(options.local, skeleton, observations, pose, summary);
+  summary->time_ms += penalty_ms;
+}
+
 // The frames [begin, end) of one chunk, in order (file comment of the
 // header). Writes only (*frames)[begin .. end - 1].
 void SolveChunk(const SequenceSolver::Options& options,
@@ -91,8 +129,8 @@ void SolveChunk(const SequenceSolver::Options& options,
     if (have_previous && !options.sdp_every_frame) {
       Pose tracked = previous;
       LocalIkSolver::Summary local_summary;
-      LocalIkSolver::Solve(options.local, skeleton, frame_observations,
-                           &tracked, &local_summary);
+      TrackFrame(options, skeleton, frame_observations, &tracked,
+                 &local_summary);
       if (local_summary.IsSolutionUsable()) {
         report.tracking_cost_mm = local_summary.cost_mm;
         const double threshold =
@@ -146,6 +184,8 @@ void SolveChunk(const SequenceSolver::Options& options,
       }
     }
     if (solved) {
+      report.max_error_mm =
+          MaxJointError(skeleton, frame_observations, report.pose);
       previous = report.pose;
       have_previous = true;
       if (static_cast<int>(recent_costs.size()) <
@@ -190,7 +230,8 @@ void Summarise(const SequenceSolver::Options& options,
       continue;
     }
     costs.push_back(r.cost_mm);
-    if (r.cost_mm <= options.exact_fit_tolerance_mm) ++summary->num_exact;
+    summary->max_error_mm = std::max(summary->max_error_mm, r.max_error_mm);
+    if (r.max_error_mm <= options.exact_fit_tolerance_mm) ++summary->num_exact;
     if (r.status == FrameStatus::kCertified) ++summary->num_certified;
     switch (r.method) {
       case SequenceMethod::kSdpIk:
@@ -222,6 +263,9 @@ void Summarise(const SequenceSolver::Options& options,
     summary->fraction_exact =
         static_cast<double>(summary->num_exact) / summary->num_frames;
     summary->frame_time_median_ms = Median(times);
+    std::vector<double> sorted_times = times;
+    std::sort(sorted_times.begin(), sorted_times.end());
+    summary->frame_time_p90_ms = Quantile(sorted_times, 0.9);
     summary->frame_time_max_ms = *std::max_element(times.begin(), times.end());
   }
   summary->tracking_time_median_ms = Median(tracking_times);
@@ -257,9 +301,8 @@ bool FrameStatusFromString(const std::string& text, FrameStatus* status) {
 }
 
 SequenceSolver::Options::Options() {
-  // Soft limits only (eq. 16): Ceres' projected bounds make LM take ~5x the
-  // iterations on poses with angles at their limits (docs/sequences.md).
-  local.hard_limits = false;
+  // The limits stay constraints (LocalIkSolver's default, hard_limits):
+  // tracked poses are valid poses, as SDP-IK's are.
   local.max_iterations = 50;
   local.num_starts = 1;
 }
@@ -348,15 +391,18 @@ void SequenceSolver::Solve(const Options& options, const Skeleton& skeleton,
 }
 
 std::string SequenceSolver::Summary::BriefReport() const {
-  char buffer[512];
+  char buffer[768];
   std::snprintf(buffer, sizeof(buffer),
                 "Sequence: %d frames (%d SDP-IK, %d tracked, %d reseeded, %d "
-                "failed), cost median %.3g p90 %.3g p99 %.3g max %.3g mm, "
-                "%.1f%% <= %g mm, %.1f frames/s on %d thread(s)",
+                "failed), %d certified, cost median %.3g p90 %.3g p99 %.3g "
+                "max %.3g mm, max per-joint error %.3g mm, %d exact (max "
+                "error <= %g mm), frame time median %.3g p90 %.3g ms, %.1f "
+                "frames/s on %d thread(s)",
                 num_frames, num_sdp_ik, num_tracking, num_reseeded, num_failed,
-                cost_median_mm, cost_p90_mm, cost_p99_mm, cost_max_mm,
-                100.0 * fraction_exact, exact_fit_tolerance_mm,
-                frames_per_second, num_threads);
+                num_certified, cost_median_mm, cost_p90_mm, cost_p99_mm,
+                cost_max_mm, max_error_mm, num_exact, exact_fit_tolerance_mm,
+                frame_time_median_ms, frame_time_p90_ms, frames_per_second,
+                num_threads);
   return buffer;
 }
 
@@ -372,18 +418,20 @@ std::string SequenceSolver::Summary::FullReport() const {
       "  failed               %d\n"
       "  cost (15), mm        mean %.6g, median %.6g, p90 %.6g, p99 %.6g, "
       "max %.6g\n"
-      "  exact fits           %d (%.2f%%) with cost <= %g mm\n"
-      "  frame time, ms       median %.4g (tracked frames %.4g), max %.4g\n"
+      "  max per-joint error  %.6g mm\n"
+      "  exact fits           %d (%.2f%%) with max error <= %g mm\n"
+      "  frame time, ms       median %.4g (tracked frames %.4g), p90 %.4g, "
+      "max %.4g\n"
       "  tracking             %.2f tracked frames/s of solve time\n"
       "  total                %.4g s, %.2f frames/s\n"
       "  message              %s\n",
       num_frames, num_chunks, num_threads, num_sdp_ik, num_tracking,
       num_reseeded, num_reseeds_improved, num_certified, num_failed,
       cost_mean_mm, cost_median_mm, cost_p90_mm, cost_p99_mm, cost_max_mm,
-      num_exact, 100.0 * fraction_exact, exact_fit_tolerance_mm,
-      frame_time_median_ms, tracking_time_median_ms, frame_time_max_ms,
-      tracking_frames_per_second, total_time_s, frames_per_second,
-      message.c_str());
+      max_error_mm, num_exact, 100.0 * fraction_exact, exact_fit_tolerance_mm,
+      frame_time_median_ms, tracking_time_median_ms, frame_time_p90_ms,
+      frame_time_max_ms, tracking_frames_per_second, total_time_s,
+      frames_per_second, message.c_str());
   return buffer;
 }
 

@@ -8,3 +8,9 @@ foreach(name relaxation moment_relaxation moment_csdp rounding sdp_ik_problem
     SOURCES ${CMAKE_CURRENT_LIST_DIR}/${name}_test.cc
     LIBS ceres_ik)
 endforeach()
+
+# EvaluatePose (issue 17): any pose against observations, limits and an
+# SDP-IK bound.
+ceres_ik_test(pose_evaluation_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/pose_evaluation_test.cc
+  LIBS ceres_ik)
