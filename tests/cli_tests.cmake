@@ -241,6 +241,28 @@ ceres_ik_cli_test(NumStartsNotForSdpIk EXPECT fail
 ceres_ik_cli_test(ExportSdpaNotForLocal EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--export_sdpa=${_cli_dir}/x.dat-s"
   STDERR_REGEX "--export_sdpa does not apply to single frames with --method=local")
+# The relaxation (docs/sdp_ik.md Sec. 8): a noisy hand with every joint
+# observed, which the Gram relaxation does not certify (its gap is 0.785 mm^2
+# here), certified by the moment relaxation; bad values and misplaced
+# family lists are errors.
+ceres_ik_cli_test(MomentRelaxationCertifiesANoisyHand EXPECT ok
+  ARGS "--skeleton=${_hand}|--synthetic_seed=2|--noise_mm=2|--observe=all|--relaxation=moment"
+  STDOUT_REGEX "certified_global_optimum")
+ceres_ik_cli_test(GramRelaxationDoesNotCertifyIt EXPECT ok
+  ARGS "--skeleton=${_hand}|--synthetic_seed=2|--noise_mm=2|--observe=all"
+  STDOUT_REGEX "not_certified")
+ceres_ik_cli_test(UnknownRelaxation EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--relaxation=shor"
+  STDERR_REGEX "--relaxation must be gram or moment")
+ceres_ik_cli_test(UnknownMomentFamily EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--relaxation=moment|--moment_families=O2,Q"
+  STDERR_REGEX "--moment_families: unknown family 'Q'")
+ceres_ik_cli_test(MomentFamiliesNeedTheMomentRelaxation EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--moment_families=O2"
+  STDERR_REGEX "--moment_families does not apply")
+ceres_ik_cli_test(RotationCutsNotForTheMomentRelaxation EXPECT fail
+  ARGS "--skeleton=${_hand}|--synthetic_seed=1|--relaxation=moment|--rotation_cuts=all"
+  STDERR_REGEX "--rotation_cuts does not apply")
 ceres_ik_cli_test(SdpFlagNotForLocal EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--method=local|--sdp_max_iterations=5"
   STDERR_REGEX "--sdp_max_iterations does not apply to single frames with --method=local")

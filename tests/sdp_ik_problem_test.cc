@@ -104,6 +104,50 @@ TEST(SdpIkProblem, CertificateIsNeverContradictedByLocalStarts) {
   }
 }
 
+// The moment relaxation certifies noisy hands with every joint observed,
+// which the Gram relaxation does not (its gap there is ~0.5-1 mm^2 against a
+// tolerance of 7e-4), and its certificates hold against 20 bounded local
+// starts.
+TEST(SdpIkProblem, MomentRelaxationCertifiesNoisyHands) {
+  const Skeleton skeleton = LoadProjectSkeleton("hand.json");
+  SdpIkProblem::Options options;
+  options.relaxation_type = RelaxationType::kMoment;
+  int certified = 0, gram_certified = 0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Pose truth;
+    const Observations observations =
+        Synthetic(skeleton, seed, ObservedSet::kAll, 2.0, &truth);
+    SdpIkProblem sdp_ik(&skeleton, options);
+    SdpIkProblem::Summary summary;
+    Pose pose;
+    ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &summary));
+    EXPECT_EQ(summary.relaxation_type, RelaxationType::kMoment);
+    EXPECT_EQ(summary.sdp_summary.termination_type,
+              sdp::TerminationType::kConvergence)
+        << summary.sdp_summary.message;
+    EXPECT_EQ(summary.max_limit_violation_rad, 0.0);
+    certified += summary.certified ? 1 : 0;
+    LocalIkSolver::Options local_options;
+    local_options.num_starts = 20;
+    local_options.hard_limits = true;
+    local_options.seed = seed;
+    LocalIkSolver::Summary local;
+    Pose local_pose;
+    LocalIkSolver::SolveFromRandomStarts(local_options, skeleton, observations,
+                                         &local_pose, &local);
+    EXPECT_GE(local.objective_f_mm2, summary.lower_bound_mm2 - 1e-9);
+    if (summary.certified) {
+      EXPECT_GE(local.objective_f_mm2,
+                summary.objective_f_mm2 - summary.gap_tolerance_mm2);
+    }
+    SdpIkProblem gram(&skeleton);
+    ASSERT_TRUE(gram.Solve(observations, &pose, &summary));
+    gram_certified += summary.certified ? 1 : 0;
+  }
+  EXPECT_GE(certified, 2);
+  EXPECT_EQ(gram_certified, 0);
+}
+
 // f >= 0, so an exact fit certifies itself: the SDP stops at the first
 // early-stop iterate whose rounding refines to one, long before it
 // converges, and the answer is the same exact fit.

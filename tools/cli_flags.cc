@@ -145,6 +145,12 @@ const std::vector<Rule>& Rules() {
        "it applies to a .bvh --skeleton or --motion and to --output_bvh"},
       {"limits_file", [](const Mode& m) { return m.sequence && m.bvh; },
        "it applies to a .bvh --skeleton or --motion in sequence mode"},
+      {"moment_families",
+       [](const Mode&) { return Value("relaxation") == "moment"; },
+       "it needs --relaxation=moment"},
+      {"rotation_cuts",
+       [](const Mode&) { return Value("relaxation") != "moment"; },
+       "it applies to --relaxation=gram"},
       {"calibrated_skeleton",
        [](const Mode&) { return Value("calibrate_bones") == "true"; },
        "it needs --calibrate_bones"},
@@ -157,6 +163,8 @@ const std::vector<Rule>& Rules() {
 
 // The SDP-IK flags (sdp_ik_flags.cc): everywhere SDP-IK runs.
 constexpr const char* kSdpIkFlags[] = {
+    "relaxation",
+    "moment_families",
     "rotation_cuts",
     "sdp_max_time_s",
     "sdp_max_iterations",
