@@ -5,6 +5,7 @@
 #include "Eigen/SVD"
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "ceres_ik/internal/relaxation_geometry.h"
 #include "ceres_ik/rounding.h"
 #include "ceres_ik/tie_break.h"
 #include "sdp/presolve.h"
@@ -23,21 +24,6 @@ using internal::QuadraticForm;
 constexpr double kFullCircleTolerance = 1e-9;
 // Coefficients below this are round-off of products of unit axes.
 constexpr double kCoefficientRoundOff = 1e-14;
-
-// A unit vector orthogonal to unit vector a.
-Eigen::Vector3d Orthogonal(const Eigen::Vector3d& a) {
-  int k = 0;
-  a.cwiseAbs().minCoeff(&k);
-  return a.cross(Eigen::Vector3d::Unit(k)).normalized();
-}
-
-double Reach(const Skeleton& skeleton) {
-  const std::vector<Eigen::Vector3d> x =
-      JointPositions(skeleton, Pose::Zero(skeleton));
-  double reach = 0.0;
-  for (const Eigen::Vector3d& p : x) reach = std::max(reach, p.norm());
-  return reach;
-}
 
 LinearForm Variable(int v) { return {{v, 1.0}}; }
 const LinearForm kOne = {{0, 1.0}};
@@ -109,7 +95,7 @@ bool MomentRelaxation::Build(const Skeleton& skeleton,
   out.observations_ = observations;
   out.length_scale_mm_ = options.length_scale_mm > 0.0
                              ? options.length_scale_mm
-                             : std::max(1.0, Reach(skeleton));
+                             : std::max(1.0, internal::SkeletonReach(skeleton));
   const TieBreak tie_break = FixUnobservableDofs(
       skeleton, observations, options.axis_alignment_tolerance);
   out.fixed_dof_ = tie_break.fixed;
@@ -147,7 +133,7 @@ bool MomentRelaxation::Build(const Skeleton& skeleton,
     hinge.parent_variable = out.variable_of_frame_[p];
     hinge.b_matrix = b_matrix;
     hinge.a = frame.axis;
-    hinge.b = Orthogonal(frame.axis);
+    hinge.b = internal::UnitOrthogonal(frame.axis);
     hinge.e = hinge.a.cross(hinge.b);
     hinge.first = size;
     size += 8;
@@ -458,13 +444,8 @@ void MomentRelaxation::SetObjective() {
 
 bool MomentRelaxation::UpdateObservations(const Observations& observations) {
   if (skeleton_ == nullptr ||
-      observations.joints.size() != observations_.joints.size()) {
+      !SameObservedJoints(observations, observations_)) {
     return false;
-  }
-  for (size_t j = 0; j < observations.joints.size(); ++j) {
-    if (observations.joints[j].joint != observations_.joints[j].joint) {
-      return false;
-    }
   }
   std::string error;
   if (!ValidateObservations(*skeleton_, observations, &error)) return false;
@@ -568,14 +549,7 @@ std::vector<RoundedPose> MomentRelaxation::Round(
 
 Eigen::Vector3d MomentRelaxation::OptimalRootTranslation(
     const Pose& pose) const {
-  Pose at_origin = pose;
-  at_origin.world_t_root.setZero();
-  const std::vector<Eigen::Vector3d> x = JointPositions(*skeleton_, at_origin);
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  for (const JointObservation& o : observations_.joints) {
-    t += o.weight * (o.position - x[o.joint]);
-  }
-  return t / observations_.total_weight();
+  return ceres_ik::OptimalRootTranslation(*skeleton_, observations_, pose);
 }
 
 }  // namespace ceres_ik

@@ -172,4 +172,25 @@ std::vector<int> SelectObservedJoints(const Skeleton& skeleton,
   return joints;
 }
 
+Eigen::Vector3d OptimalRootTranslation(const Skeleton& skeleton,
+                                       const Observations& observations,
+                                       const Pose& pose) {
+  Pose at_origin = pose;
+  at_origin.world_t_root.setZero();
+  const std::vector<Eigen::Vector3d> x = JointPositions(skeleton, at_origin);
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  for (const JointObservation& o : observations.joints) {
+    t += o.weight * (o.position - x[o.joint]);
+  }
+  return t / observations.total_weight();
+}
+
+bool SameObservedJoints(const Observations& a, const Observations& b) {
+  if (a.joints.size() != b.joints.size()) return false;
+  for (size_t j = 0; j < a.joints.size(); ++j) {
+    if (a.joints[j].joint != b.joints[j].joint) return false;
+  }
+  return true;
+}
+
 }  // namespace ceres_ik

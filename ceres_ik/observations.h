@@ -66,6 +66,17 @@ double Cost15(const Skeleton& skeleton, const Observations& observations,
 double MaxJointError(const Skeleton& skeleton, const Observations& observations,
                      const Pose& pose);
 
+// The root translation that minimises f for the pose's rotations and
+// angles: t = sum_j w_j (y_j - x_j(pose at t = 0)) / sum_j w_j (mm), the
+// closed form the relaxations eliminate from their objectives.
+Eigen::Vector3d OptimalRootTranslation(const Skeleton& skeleton,
+                                       const Observations& observations,
+                                       const Pose& pose);
+
+// True when both observe the same joints in the same order (positions and
+// weights may differ): a relaxation then rebuilds only its objective.
+bool SameObservedJoints(const Observations& a, const Observations& b);
+
 // Sum over DOFs of dist(theta_i, [lower_i, upper_i])^2 (rad^2), the bracket of
 // eq. (16) as the penalty sees it (no 2 pi periodicity).
 double LimitViolationSquared(const Skeleton& skeleton, const Pose& pose);

@@ -4,6 +4,7 @@
 
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "ceres_ik/internal/relaxation_geometry.h"
 #include "ceres_ik/rounding.h"
 #include "ceres_ik/tie_break.h"
 #include "sdp/internal/logging.h"
@@ -38,22 +39,6 @@ void AddRowForm(sdp::Problem* problem, int constraint, int row,
   for (int k = 0; k < x.size(); ++k) {
     if (x[k] != 0.0) AddGramTerm(problem, constraint, row, k, scale * x[k]);
   }
-}
-
-// A unit vector orthogonal to unit vector a.
-Eigen::Vector3d Orthogonal(const Eigen::Vector3d& a) {
-  int k = 0;
-  a.cwiseAbs().minCoeff(&k);
-  return a.cross(Eigen::Vector3d::Unit(k)).normalized();
-}
-
-// Reach of the skeleton at rest: the largest joint distance from the root.
-double Reach(const Skeleton& skeleton) {
-  const std::vector<Eigen::Vector3d> x =
-      JointPositions(skeleton, Pose::Zero(skeleton));
-  double reach = 0.0;
-  for (const Eigen::Vector3d& p : x) reach = std::max(reach, p.norm());
-  return reach;
 }
 
 }  // namespace
@@ -116,7 +101,7 @@ bool Relaxation::Build(const Skeleton& skeleton,
   out.observations_ = observations;
   out.length_scale_mm_ = options.length_scale_mm > 0.0
                              ? options.length_scale_mm
-                             : std::max(1.0, Reach(skeleton));
+                             : std::max(1.0, internal::SkeletonReach(skeleton));
   const int num_frames = skeleton.num_frames();
   const int num_dofs = skeleton.num_dofs();
 
@@ -145,7 +130,7 @@ bool Relaxation::Build(const Skeleton& skeleton,
       hinge.variable = num_variables;
       hinge.b_matrix = b_matrix;
       hinge.a = frame.axis;
-      hinge.b = Orthogonal(frame.axis);
+      hinge.b = internal::UnitOrthogonal(frame.axis);
       hinge.e = hinge.a.cross(hinge.b);
       out.hinge_of_dof_[frame.dof] = static_cast<int>(out.hinges_.size());
       out.hinges_.push_back(hinge);
@@ -329,12 +314,8 @@ void Relaxation::SetObjective() {
 
 bool Relaxation::UpdateObservations(const Observations& observations) {
   if (skeleton_ == nullptr ||
-      observations.joints.size() != observations_.joints.size()) {
+      !SameObservedJoints(observations, observations_)) {
     return false;
-  }
-  for (size_t j = 0; j < observations.joints.size(); ++j) {
-    if (observations.joints[j].joint != observations_.joints[j].joint)
-      return false;
   }
   std::string error;
   if (!ValidateObservations(*skeleton_, observations, &error)) return false;
@@ -408,16 +389,7 @@ std::vector<RoundedPose> Relaxation::Round(
 }
 
 Eigen::Vector3d Relaxation::OptimalRootTranslation(const Pose& pose) const {
-  Pose at_origin = pose;
-  at_origin.world_t_root.setZero();
-  const std::vector<Eigen::Vector3d> x = JointPositions(*skeleton_, at_origin);
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  double total_weight = 0.0;
-  for (const JointObservation& o : observations_.joints) {
-    t += o.weight * (o.position - x[o.joint]);
-    total_weight += o.weight;
-  }
-  return t / total_weight;
+  return ceres_ik::OptimalRootTranslation(*skeleton_, observations_, pose);
 }
 
 }  // namespace ceres_ik

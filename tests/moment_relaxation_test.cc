@@ -11,6 +11,7 @@
 #include "ceres_ik/observations.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/dense_sdp_point.h"
 #include "tests/test_data.h"
 
 namespace ceres_ik {
@@ -18,25 +19,6 @@ namespace {
 
 // Rows are sums of up to a few hundred products of unit-size numbers.
 constexpr double kRoundOff = 1e-11;
-
-double Inner(const std::vector<sdp::Triplet>& entries,
-             const std::vector<Eigen::MatrixXd>& blocks) {
-  double sum = 0.0;
-  for (const sdp::Triplet& t : entries) {
-    sum +=
-        (t.row == t.col ? 1.0 : 2.0) * t.value * blocks[t.block](t.row, t.col);
-  }
-  return sum;
-}
-
-std::vector<Eigen::MatrixXd> DenseBlocks(const sdp::Problem& problem,
-                                         const sdp::Solution& solution) {
-  std::vector<Eigen::MatrixXd> blocks;
-  for (int k = 0; k < problem.num_blocks(); ++k) {
-    blocks.push_back(solution.DenseBlock(problem, k));
-  }
-  return blocks;
-}
 
 struct Case {
   std::string skeleton;

@@ -12,6 +12,7 @@
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/dense_sdp_point.h"
 #include "tests/test_data.h"
 
 namespace ceres_ik {
@@ -20,28 +21,6 @@ namespace {
 // Constraint residuals of a lifted exact point are sums of ~100 products of
 // unit-size numbers.
 constexpr double kRoundOff = 1e-11;
-
-// <A, X> for triplets in the SDPA convention (off-diagonal counts twice).
-double Inner(const sdp::Problem& problem,
-             const std::vector<sdp::Triplet>& entries,
-             const std::vector<Eigen::MatrixXd>& blocks) {
-  double sum = 0.0;
-  for (const sdp::Triplet& t : entries) {
-    const double x = blocks[t.block](t.row, t.col);
-    sum += (t.row == t.col ? 1.0 : 2.0) * t.value * x;
-  }
-  (void)problem;
-  return sum;
-}
-
-std::vector<Eigen::MatrixXd> DenseBlocks(const sdp::Problem& problem,
-                                         const sdp::Solution& solution) {
-  std::vector<Eigen::MatrixXd> blocks;
-  for (int k = 0; k < problem.num_blocks(); ++k) {
-    blocks.push_back(solution.DenseBlock(problem, k));
-  }
-  return blocks;
-}
 
 struct Case {
   std::string skeleton;
@@ -88,8 +67,8 @@ TEST_P(LiftedPose, IsFeasibleWithTheObjectiveOfThePose) {
     }
     // (R2)-(R4): every linear constraint, slacks non-negative.
     for (int i = 0; i < problem.num_constraints(); ++i) {
-      EXPECT_NEAR(Inner(problem, problem.constraint_entries(i), x),
-                  problem.rhs(i), kRoundOff)
+      EXPECT_NEAR(Inner(problem.constraint_entries(i), x), problem.rhs(i),
+                  kRoundOff)
           << "constraint " << i << " seed " << seed;
     }
     for (int k = 0; k < problem.num_blocks(); ++k) {
@@ -103,7 +82,7 @@ TEST_P(LiftedPose, IsFeasibleWithTheObjectiveOfThePose) {
     best_t.world_t_root = relaxation.OptimalRootTranslation(pose);
     const double f = ObjectiveF(skeleton, observations, best_t);
     const double relaxed =
-        relaxation.ToMm2(Inner(problem, problem.objective_entries(), x));
+        relaxation.ToMm2(Inner(problem.objective_entries(), x));
     // <Q, X> cancels terms of size sum_j w_j ||y_j - ybar||^2 down to f:
     // round-off relative to that size.
     double spread = 0.0;
@@ -145,8 +124,8 @@ TEST(Relaxation, ChordRowRejectsAnglesOutsideTheLimits) {
   const std::vector<Eigen::MatrixXd> x = DenseBlocks(problem, lifted);
   int violated = 0;
   for (int i = 0; i < problem.num_constraints(); ++i) {
-    if (std::fabs(Inner(problem, problem.constraint_entries(i), x) -
-                  problem.rhs(i)) > 1e-6) {
+    if (std::fabs(Inner(problem.constraint_entries(i), x) - problem.rhs(i)) >
+        1e-6) {
       ++violated;
     }
   }

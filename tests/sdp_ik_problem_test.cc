@@ -73,6 +73,30 @@ TEST(SdpIkProblem, NoiseFreeHandIsFittedExactlyWithinTheLimits) {
   }
 }
 
+// 20 bounded local starts never end below the lower bound (it is rigorous
+// whenever finite: no pose within the limits is below it), nor below a
+// certified f by more than the tolerance.
+void ExpectNotContradictedByLocalStarts(const Skeleton& skeleton,
+                                        const Observations& observations,
+                                        const SdpIkProblem::Summary& summary,
+                                        uint64_t seed) {
+  LocalIkSolver::Options options;
+  options.num_starts = 20;
+  options.hard_limits = true;
+  options.seed = seed;
+  LocalIkSolver::Summary local;
+  Pose local_pose;
+  LocalIkSolver::SolveFromRandomStarts(options, skeleton, observations,
+                                       &local_pose, &local);
+  if (std::isfinite(summary.lower_bound_mm2)) {
+    EXPECT_GE(local.objective_f_mm2, summary.lower_bound_mm2 - 1e-9);
+  }
+  if (summary.certified) {
+    EXPECT_GE(local.objective_f_mm2,
+              summary.objective_f_mm2 - summary.gap_tolerance_mm2);
+  }
+}
+
 TEST(SdpIkProblem, CertificateIsNeverContradictedByLocalStarts) {
   const Skeleton skeleton = LoadProjectSkeleton("hand.json");
   for (uint64_t seed = 1; seed <= 4; ++seed) {
@@ -84,23 +108,7 @@ TEST(SdpIkProblem, CertificateIsNeverContradictedByLocalStarts) {
     SdpIkProblem::Summary summary;
     Pose pose;
     ASSERT_TRUE(sdp_ik.Solve(observations, &pose, &summary));
-    LocalIkSolver::Options options;
-    options.num_starts = 20;
-    options.hard_limits = true;
-    options.seed = seed;
-    LocalIkSolver::Summary local;
-    Pose local_pose;
-    LocalIkSolver::SolveFromRandomStarts(options, skeleton, observations,
-                                         &local_pose, &local);
-    // The bound is rigorous whenever finite: no pose within the limits is
-    // below it.
-    if (std::isfinite(summary.lower_bound_mm2)) {
-      EXPECT_GE(local.objective_f_mm2, summary.lower_bound_mm2 - 1e-9);
-    }
-    if (summary.certified) {
-      EXPECT_GE(local.objective_f_mm2,
-                summary.objective_f_mm2 - summary.gap_tolerance_mm2);
-    }
+    ExpectNotContradictedByLocalStarts(skeleton, observations, summary, seed);
   }
 }
 
@@ -127,19 +135,7 @@ TEST(SdpIkProblem, MomentRelaxationCertifiesNoisyHands) {
         << summary.sdp_summary.message;
     EXPECT_EQ(summary.max_limit_violation_rad, 0.0);
     certified += summary.certified ? 1 : 0;
-    LocalIkSolver::Options local_options;
-    local_options.num_starts = 20;
-    local_options.hard_limits = true;
-    local_options.seed = seed;
-    LocalIkSolver::Summary local;
-    Pose local_pose;
-    LocalIkSolver::SolveFromRandomStarts(local_options, skeleton, observations,
-                                         &local_pose, &local);
-    EXPECT_GE(local.objective_f_mm2, summary.lower_bound_mm2 - 1e-9);
-    if (summary.certified) {
-      EXPECT_GE(local.objective_f_mm2,
-                summary.objective_f_mm2 - summary.gap_tolerance_mm2);
-    }
+    ExpectNotContradictedByLocalStarts(skeleton, observations, summary, seed);
     SdpIkProblem gram(&skeleton);
     ASSERT_TRUE(gram.Solve(observations, &pose, &summary));
     gram_certified += summary.certified ? 1 : 0;
