@@ -15,6 +15,8 @@ endif()
 
 option(CERES_IK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CERES_IK_BUILD_TOOLS "Build ik_tool, sdp_tool and the benchmarks" ON)
+option(CERES_IK_BUILD_PYTHON
+       "Build the Python module ceres_ik when pybind11 is found (python/)" ON)
 
 include(GNUInstallDirs)
 
@@ -38,6 +40,10 @@ if(CERES_IK_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(CERES_IK_BUILD_PYTHON)
+  get_filename_component(CERES_IK_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+  add_subdirectory(python)
 endif()
 
 # Exported CMake package: find_package(CeresIk) gives CeresIk::ceres_ik and
