@@ -555,17 +555,50 @@ py::dict ToDict(const std::vector<std::pair<std::string, double>>& items) {
 }
 
 std::string ResultsJson(const SkeletonHandle& skeleton,
-                        const std::vector<SolveResult>& results) {
+                        const std::vector<SolveResult>& results,
+                        const py::object& frame_numbers) {
   if (results.empty()) throw py::value_error("results is empty");
+  std::vector<int> numbers;
+  if (!frame_numbers.is_none()) {
+    numbers = frame_numbers.cast<std::vector<int>>();
+    if (numbers.size() != results.size()) {
+      throw py::value_error("frame_numbers must have one entry per result");
+    }
+  }
   std::vector<FrameResult> frames;
-  for (const SolveResult& r : results) {
+  for (size_t k = 0; k < results.size(); ++k) {
+    const SolveResult& r = results[k];
     if (r.method != results[0].method) {
       throw py::value_error("results mix methods '" + results[0].method +
                             "' and '" + r.method + "'");
     }
     frames.push_back(r.frame);
+    frames.back().frame = numbers.empty() ? static_cast<int>(k) : numbers[k];
   }
   return ResultsToJson(skeleton.get(), results[0].method, frames);
+}
+
+// The options of solve(method=...) or track() after `kwargs`, as a dict.
+py::dict ResolvedOptions(const std::string& method, const py::kwargs& kwargs) {
+  if (method == "sdp_ik") {
+    SdpIkProblem::Options o = SdpOptions(kwargs);
+    return SdpIkOptionTable(&o)->ToDict();
+  }
+  if (method == "local") {
+    LocalIkSolver::Options o;
+    ApplyOptions(*LocalOptionTable(&o), kwargs,
+                 [&o](std::string* e) { return o.IsValid(e); },
+                 "method 'local'");
+    return LocalOptionTable(&o)->ToDict();
+  }
+  if (method == "track") {
+    SequenceSolver::Options o;
+    ApplyOptions(*SequenceOptionTable(&o), kwargs,
+                 [&o](std::string* e) { return o.IsValid(e); }, "track()");
+    return SequenceOptionTable(&o)->ToDict();
+  }
+  throw py::value_error("method must be 'sdp_ik', 'local' or 'track' (got '" +
+                        method + "')");
 }
 
 // ---- Sequences
@@ -1160,7 +1193,7 @@ void DefineModule(py::module_& m) {
       .def_property_readonly("options", &PySdpIkProblem::Options);
 
   m.def("results_to_json", &ResultsJson, py::arg("skeleton"),
-        py::arg("results"),
+        py::arg("results"), py::arg("frame_numbers") = py::none(),
         "ik_tool's result file of several SolveResults (a 'frames' array).");
 
   py::class_<TrackResult>(m, "TrackResult", "A solved sequence.")
@@ -1251,26 +1284,10 @@ void DefineModule(py::module_& m) {
         "sdp={...}). progress(frames_done, num_frames, elapsed_s) is called "
         "after each frame. Runs without the GIL.");
 
-  m.def(
-      "default_options",
-      [](const std::string& method) {
-        if (method == "sdp_ik") {
-          SdpIkProblem::Options o;
-          return SdpIkOptionTable(&o)->ToDict();
-        }
-        if (method == "local") {
-          LocalIkSolver::Options o;
-          return LocalOptionTable(&o)->ToDict();
-        }
-        if (method == "track") {
-          SequenceSolver::Options o;
-          return SequenceOptionTable(&o)->ToDict();
-        }
-        throw py::value_error("method must be 'sdp_ik', 'local' or 'track'");
-      },
-      py::arg("method") = "sdp_ik",
-      "The library's default options of solve(method=...) or 'track' as a "
-      "dict of the keyword names.");
+  m.def("options", &ResolvedOptions, py::arg("method") = "sdp_ik",
+        "The options of solve(method=...) or of 'track' with the keyword "
+        "overrides applied, as a dict of the keyword names (the library's "
+        "defaults without overrides); raises ValueError as solve() does.");
   m.def(
       "_active_solves", []() { return g_active_solves.load(); },
       "Solves running without the GIL (for tests).");
