@@ -191,14 +191,18 @@ void PosesToArrays(const std::vector<Pose>& poses, int num_dofs, Array* t,
   auto aa = angles->mutable_unchecked<2>();
   for (py::ssize_t f = 0; f < frames; ++f) {
     const Pose& p = poses[f];
+    if (static_cast<int>(p.angles.size()) != num_dofs) {  // No pose.
+      for (int k = 0; k < 3; ++k) tt(f, k) = kNaN;
+      for (int k = 0; k < 4; ++k) qq(f, k) = kNaN;
+      for (int i = 0; i < num_dofs; ++i) aa(f, i) = kNaN;
+      continue;
+    }
     for (int k = 0; k < 3; ++k) tt(f, k) = p.world_t_root[k];
     qq(f, 0) = p.world_R_root.w();
     qq(f, 1) = p.world_R_root.x();
     qq(f, 2) = p.world_R_root.y();
     qq(f, 3) = p.world_R_root.z();
-    for (int i = 0; i < num_dofs; ++i) {
-      aa(f, i) = i < static_cast<int>(p.angles.size()) ? p.angles[i] : kNaN;
-    }
+    for (int i = 0; i < num_dofs; ++i) aa(f, i) = p.angles[i];
   }
 }
 
@@ -611,9 +615,12 @@ struct TrackResult {
   SequenceSolver::Summary summary;
 };
 
+// A failed frame has no pose: empty angles, which read back as NaN.
 std::vector<Pose> TrackPoses(const TrackResult& r) {
   std::vector<Pose> poses;
-  for (const auto& f : r.frames) poses.push_back(f.pose);
+  for (const auto& f : r.frames) {
+    poses.push_back(f.status == FrameStatus::kFailure ? Pose() : f.pose);
+  }
   return poses;
 }
 

@@ -204,7 +204,7 @@ def test_solves_release_the_gil(ceres_ik, hand):
     # _active_solves() counts solves running with the GIL released; the main
     # thread can only see it non-zero while another thread is inside one if
     # that thread really let go of the GIL.
-    motion = ceres_ik.smooth_random_motion(hand, num_keys=6, frames_per_key=100, seed=9)
+    motion = ceres_ik.smooth_random_motion(hand, num_keys=6, frames_per_key=40, seed=9)
     frames = ceres_ik.motion_observations(hand, motion)
     seen = []
     worker = threading.Thread(
