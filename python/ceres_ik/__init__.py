@@ -13,7 +13,7 @@ an unobserved joint is a NaN row.
 Batch fitting of many files on Dask: ``python3 -m ceres_ik.batch --help``.
 """
 
-from ._ceres_ik import _active_solves  # noqa: F401  (tests)
+from ._ceres_ik import _active_solves  # noqa: F401 (for the tests)
 from ._ceres_ik import (  # noqa: F401
     Motion,
     SdpIkProblem,

@@ -14,6 +14,11 @@ name without its extension) in ik_tool's result format (docs/ik_tool.md):
   --skeleton=S --observations=O.json --output=F``, or as a sequence with
   ``--sequence``.
 
+With ``--split_chunks`` a motion longer than the track option ``chunk_size``
+(256 frames) is one task per chunk, joined into its one output: the chunks of
+SequenceSolver share nothing, so the results are the same, and a few long
+motions spread over more workers.
+
 An input may name its own skeleton as ``INPUT@SKELETON`` (e.g. CMU motions of
 several subjects: ``02_01.amc@12.asf``); ``--skeleton`` is the default.
 
@@ -38,6 +43,21 @@ import time
 MOTION_EXTENSIONS = (".amc", ".bvh")
 OBSERVATION_EXTENSIONS = (".json",)
 TEMP_PREFIX = ".ceres_ik_batch-"
+# ik_tool's sequence mode sets the tracking solve's iteration limit from its
+# --max_iterations (200, SequenceSolver's own default is 50): the batch does
+# the same, so its outputs are ik_tool's. --track_options override it.
+IK_TOOL_TRACK_OPTIONS = {"local": {"max_iterations": 200}}
+
+
+def merged(base, override):
+    """`base` with `override`'s entries, nested dicts merged."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 class InputError(ValueError):
@@ -99,32 +119,39 @@ def _skeleton(path, bvh_mm_per_unit, limits):
     return ceres_ik.load_skeleton(path, bvh_mm_per_unit=bvh_mm_per_unit, limits=limits)
 
 
+def load_motion_frames(path, skeleton_path, settings):
+    """(skeleton, motion, (T, J, 3) observations) of a motion input, as
+    ik_tool --motion makes them."""
+    import ceres_ik
+
+    if os.path.splitext(path)[1].lower() == ".bvh":
+        skeleton, motion = ceres_ik.load_bvh(
+            path, mm_per_unit=settings["bvh_mm_per_unit"], limits=settings["limits"]
+        )
+    else:
+        skeleton = _skeleton(skeleton_path, settings["bvh_mm_per_unit"], "")
+        motion = ceres_ik.load_amc(path, skeleton)
+    if motion.num_frames == 0:
+        raise ValueError("%s: no frames" % path)
+    if settings["clamp_motion_to_limits"]:
+        motion, _ = ceres_ik.clamp_to_limits(skeleton, motion)
+    frames = ceres_ik.motion_observations(
+        skeleton,
+        motion,
+        observe=settings["observe"],
+        noise_mm=settings["noise_mm"],
+        seed=settings["synthetic_seed"],
+    )
+    return skeleton, motion, frames
+
+
 def fit_to_json(path, skeleton_path, settings):
     """ik_tool's result JSON text of one input (see the module comment)."""
     import ceres_ik
 
     extension = os.path.splitext(path)[1].lower()
     if extension in MOTION_EXTENSIONS:
-        if extension == ".bvh":
-            skeleton, motion = ceres_ik.load_bvh(
-                path,
-                mm_per_unit=settings["bvh_mm_per_unit"],
-                limits=settings["limits"],
-            )
-        else:
-            skeleton = _skeleton(skeleton_path, settings["bvh_mm_per_unit"], "")
-            motion = ceres_ik.load_amc(path, skeleton)
-        if motion.num_frames == 0:
-            raise ValueError("%s: no frames" % path)
-        if settings["clamp_motion_to_limits"]:
-            motion, _ = ceres_ik.clamp_to_limits(skeleton, motion)
-        frames = ceres_ik.motion_observations(
-            skeleton,
-            motion,
-            observe=settings["observe"],
-            noise_mm=settings["noise_mm"],
-            seed=settings["synthetic_seed"],
-        )
+        skeleton, motion, frames = load_motion_frames(path, skeleton_path, settings)
         result = ceres_ik.track(skeleton, frames, **settings["track_options"])
         return result.to_json(frame_numbers=motion.frame_numbers)
     skeleton = _skeleton(skeleton_path, settings["bvh_mm_per_unit"], settings["limits"])
@@ -140,6 +167,65 @@ def fit_to_json(path, skeleton_path, settings):
             raise ValueError("frame %d: %s" % (numbers[f], r.message))
         results.append(r)
     return ceres_ik.results_to_json(skeleton, results, frame_numbers=numbers)
+
+
+# ---- --split_chunks: one task per SequenceSolver chunk of a motion ----------
+#
+# SequenceSolver's chunks share nothing (sequence_solver.h): chunk k of a
+# motion, solved alone as a sequence of chunk_size frames, gives the same
+# poses as inside the whole motion. So a long motion can be several tasks
+# whose frames are joined into the one output; only each frame's "chunk"
+# number is set back to its index in the whole motion.
+
+HEADER_KEYS = ("format", "version", "skeleton", "method", "units")
+
+
+def chunk_size_of(settings):
+    import ceres_ik
+
+    return ceres_ik.options("track", **settings["track_options"])["chunk_size"]
+
+
+def fit_chunk(path, skeleton_path, settings, first, end):
+    """Frames [first, end) of a motion, one chunk: (header, frame dicts)."""
+    import ceres_ik
+
+    skeleton, motion, frames = load_motion_frames(path, skeleton_path, settings)
+    result = ceres_ik.track(skeleton, frames[first:end], **settings["track_options"])
+    doc = json.loads(result.to_json(frame_numbers=motion.frame_numbers[first:end]))
+    header = {k: doc[k] for k in HEADER_KEYS}
+    if "frames" in doc:
+        return header, doc["frames"]
+    return header, [{k: v for k, v in doc.items() if k not in HEADER_KEYS}]
+
+
+def fit_chunk_task(path, skeleton_path, settings, first, end):
+    try:
+        return {"ok": True, "part": fit_chunk(path, skeleton_path, settings, first, end)}
+    except Exception as e:  # noqa: BLE001 -- reported by the join.
+        return {"ok": False, "error": "%s: %s" % (type(e).__name__, e)}
+
+
+def join_chunks_task(path, out_path, chunk_size, start_time, *parts):
+    """Joins the chunks of one motion and writes the output atomically."""
+    try:
+        for part in parts:
+            if not part["ok"]:
+                raise RuntimeError(part["error"])
+        header, frames = dict(parts[0]["part"][0]), []
+        for k, part in enumerate(parts):
+            for frame in part["part"][1]:
+                frame["chunk"] = k
+                frames.append(frame)
+        doc = header
+        if len(frames) == 1:
+            doc.update(frames[0])
+        else:
+            doc["frames"] = frames
+        write_atomically(out_path, json.dumps(doc, indent=2) + "\n")
+        return {"input": path, "ok": True, "seconds": time.time() - start_time}
+    except Exception as e:  # noqa: BLE001 -- every error is reported.
+        return {"input": path, "ok": False, "error": "%s: %s" % (type(e).__name__, e)}
 
 
 def fit_one(path, skeleton_path, out_path, settings):
@@ -211,13 +297,21 @@ def parse_args(argv):
     p.add_argument(
         "--track_options",
         default="{}",
-        help="JSON dict of track() options (SequenceSolver::Options names), "
+        help="JSON dict of track() options (SequenceSolver::Options names; "
+        "default local.max_iterations 200 as ik_tool), "
         'e.g. \'{"sdp_every_frame": true, "sdp": {"sdp": {"max_time_seconds": 5}}}\'',
     )
     p.add_argument(
         "--solve_options",
         default="{}",
         help="JSON dict of SdpIkProblem options for observation files",
+    )
+    p.add_argument(
+        "--split_chunks",
+        action="store_true",
+        help="motions: one task per SequenceSolver chunk (track option "
+        "chunk_size, default 256 frames) instead of one per file; the same "
+        "results, better balance for few long motions",
     )
     p.add_argument("--force", action="store_true", help="refit inputs whose output exists")
     return p.parse_args(argv)
@@ -232,6 +326,7 @@ def main(argv=None):
         solve_options = json.loads(args.solve_options)
         if not isinstance(track_options, dict) or not isinstance(solve_options, dict):
             raise ValueError("must be a JSON object")
+        track_options = merged(IK_TOOL_TRACK_OPTIONS, track_options)
         # Checked here once rather than failing in every task.
         ceres_ik.options("track", **track_options)
         ceres_ik.options("sdp_ik", **solve_options)
@@ -325,17 +420,31 @@ def main(argv=None):
                 flush=True,
             )
             futures = {}
+            chunk_size = chunk_size_of(settings) if args.split_chunks else 0
             for k, (path, skeleton, out_path) in enumerate(tasks):
-                future = client.submit(
-                    fit_one,
-                    path,
-                    skeleton,
-                    out_path,
-                    settings,
-                    key="fit-%d-%s" % (k, os.path.basename(path)),
-                    pure=False,
-                    priority=len(tasks) - k,
-                )
+                key = "%d-%s" % (k, os.path.basename(path))
+                priority = len(tasks) - k
+                is_motion = os.path.splitext(path)[1].lower() in MOTION_EXTENSIONS
+                num_frames = 0
+                if chunk_size > 0 and is_motion:
+                    try:
+                        num_frames = load_motion_frames(path, skeleton, settings)[1].num_frames
+                    except Exception:  # noqa: BLE001 -- the one-task path reports it.
+                        num_frames = 0
+                if num_frames > chunk_size:
+                    parts = [
+                        client.submit(fit_chunk_task, path, skeleton, settings, first,
+                                      min(first + chunk_size, num_frames),
+                                      key="chunk-%s-%d" % (key, first), pure=False,
+                                      priority=priority)
+                        for first in range(0, num_frames, chunk_size)
+                    ]
+                    future = client.submit(join_chunks_task, path, out_path, chunk_size,
+                                           time.time(), *parts, key="join-" + key,
+                                           pure=False, priority=priority)
+                else:
+                    future = client.submit(fit_one, path, skeleton, out_path, settings,
+                                           key="fit-" + key, pure=False, priority=priority)
                 futures[future] = path
             for future in as_completed(futures):
                 try:

@@ -89,6 +89,23 @@ def test_batch_outputs_equal_ik_tool_and_failures_are_listed(ceres_ik, hand, ik_
     assert {n: os.stat(os.path.join(out, n)).st_mtime_ns for n in outputs} == mtimes
 
 
+def test_split_chunks_equal_ik_tool(ceres_ik, hand, ik_tool, tmp_path):
+    # 30 frames in chunks of 20: two tasks joined into one output, equal to
+    # ik_tool's run over the whole motion.
+    path = write_motions(ceres_ik, hand, str(tmp_path), 1, 15, prefix="long")[0]
+    out = str(tmp_path / "out")
+    options = json.dumps({"chunk_size": 20})
+    run = run_batch("--workers=2", "--split_chunks", "--track_options=" + options,
+                    "--out=" + out, path)
+    assert run.returncode == 0, run.stderr
+    tool = str(tmp_path / "tool.json")
+    run_ik_tool(ik_tool, "--motion=" + path, "--chunk_frames=20", "--noprogress",
+                "--output=" + tool)
+    mine = load_outputs(out)["long0.json"]
+    assert [f["chunk"] for f in mine["frames"]] == [0] * 20 + [1] * 10
+    assert without_timings(mine) == without_timings(json.load(open(tool)))
+
+
 def test_bad_options_are_rejected_before_any_work(tmp_path):
     run = run_batch("--out=" + str(tmp_path), "--track_options={\"chunk_size\": -2}",
                     data_path("hand.json"))
