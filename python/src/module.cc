@@ -515,6 +515,39 @@ SolveResult SolveLocal(const SkeletonHandle& skeleton,
   return r;
 }
 
+// solve()'s SdpIkProblem, kept per thread for the next call with the same
+// skeleton and options: a fresh one rebuilds the relaxation's constraints
+// and the SDP's compiled form on every call (~20% of a noise-free hand
+// solve, measured in docs/python.md), as ik_bench's reused one does not. Its
+// SDP warm start is reset before every solve, so a call's result does not
+// depend on the calls before it (tested: equal to a fresh SdpIkProblem's,
+// bit for bit).
+struct CachedSdpIkProblem {
+  std::shared_ptr<const Skeleton> skeleton;
+  // repr() of the keyword options: no Python object may live in a
+  // thread_local (destroyed at thread exit, without the GIL).
+  std::string kwargs;
+  std::unique_ptr<SdpIkProblem> problem;
+};
+
+SdpIkProblem* ThreadSdpIkProblem(const SkeletonHandle& skeleton,
+                                 const py::kwargs& kwargs) {
+  thread_local CachedSdpIkProblem cache;
+  const std::string key =
+      kwargs.empty() ? std::string() : std::string(py::repr(kwargs));
+  if (cache.problem && cache.skeleton == skeleton.skeleton &&
+      cache.kwargs == key) {
+    cache.problem->ResetWarmStart();
+    return cache.problem.get();
+  }
+  const SdpIkProblem::Options options = SdpOptions(kwargs);
+  cache.problem.reset();
+  cache.skeleton = skeleton.skeleton;
+  cache.kwargs = key;
+  cache.problem = std::make_unique<SdpIkProblem>(cache.skeleton.get(), options);
+  return cache.problem.get();
+}
+
 SolveResult Solve(const SkeletonHandle& skeleton, const py::object& positions,
                   const py::object& weights, const std::string& method,
                   const py::kwargs& kwargs) {
@@ -525,9 +558,7 @@ SolveResult Solve(const SkeletonHandle& skeleton, const py::object& positions,
   const Observations observations =
       CheckedObservations(skeleton.get(), positions, weights);
   if (method == "local") return SolveLocal(skeleton, observations, kwargs);
-  const SdpIkProblem::Options options = SdpOptions(kwargs);
-  SdpIkProblem problem(skeleton.skeleton.get(), options);
-  return SolveSdp(skeleton, &problem, observations);
+  return SolveSdp(skeleton, ThreadSdpIkProblem(skeleton, kwargs), observations);
 }
 
 // SdpIkProblem with its skeleton kept alive.
@@ -590,15 +621,16 @@ py::dict ResolvedOptions(const std::string& method, const py::kwargs& kwargs) {
   }
   if (method == "local") {
     LocalIkSolver::Options o;
-    ApplyOptions(*LocalOptionTable(&o), kwargs,
-                 [&o](std::string* e) { return o.IsValid(e); },
-                 "method 'local'");
+    ApplyOptions(
+        *LocalOptionTable(&o), kwargs,
+        [&o](std::string* e) { return o.IsValid(e); }, "method 'local'");
     return LocalOptionTable(&o)->ToDict();
   }
   if (method == "track") {
     SequenceSolver::Options o;
-    ApplyOptions(*SequenceOptionTable(&o), kwargs,
-                 [&o](std::string* e) { return o.IsValid(e); }, "track()");
+    ApplyOptions(
+        *SequenceOptionTable(&o), kwargs,
+        [&o](std::string* e) { return o.IsValid(e); }, "track()");
     return SequenceOptionTable(&o)->ToDict();
   }
   throw py::value_error("method must be 'sdp_ik', 'local' or 'track' (got '" +

@@ -156,14 +156,23 @@ def synthetic_file(ceres_ik, hand, tmp_path, seeds, observe, noise_mm):
     return path, frames, weights
 
 
-@pytest.mark.parametrize("observe, noise_mm", [("all", 0.0), ("end", 0.0), ("all", 10.0)])
-def test_sdp_ik_equals_ik_tool(ceres_ik, hand, ik_tool, tmp_path, observe, noise_mm):
+# Noisy fits with every joint observed run the SDP to convergence, where its
+# wall-clock limit (1 s) would make the result depend on the machine's load:
+# both sides then cap the SDP's iterations instead.
+DETERMINISTIC_SDP_FLAGS = ["--sdp_max_time_s=1000", "--sdp_max_iterations=150"]
+DETERMINISTIC_SDP = {"sdp": {"max_time_seconds": 1000.0, "max_iterations": 150}}
+
+
+@pytest.mark.parametrize(
+    "observe, noise_mm, capped", [("all", 0.0, False), ("end", 0.0, False), ("all", 10.0, True)]
+)
+def test_sdp_ik_equals_ik_tool(ceres_ik, hand, ik_tool, tmp_path, observe, noise_mm, capped):
     path, frames, _ = synthetic_file(ceres_ik, hand, tmp_path, [11], observe, noise_mm)
     out = str(tmp_path / "tool.json")
     run_ik_tool(ik_tool, "--skeleton=" + data_path("hand.json"), "--observations=" + path,
-                "--output=" + out)
+                "--output=" + out, *(DETERMINISTIC_SDP_FLAGS if capped else []))
     tool = json.load(open(out))
-    r = ceres_ik.solve(hand, frames[0])
+    r = ceres_ik.solve(hand, frames[0], **(DETERMINISTIC_SDP if capped else {}))
     assert r.status == tool["status"]
     assert np.abs(r.angles_rad - angles_from_result_json(tool)).max() <= ANGLE_TOLERANCE_RAD
     assert r.cost_mm == pytest.approx(tool["cost_mm"], rel=1e-12, abs=1e-15)
@@ -219,3 +228,26 @@ def test_solves_release_the_gil(ceres_ik, hand):
     worker.join()
     assert seen, "never saw a solve running without the GIL"
     assert ceres_ik._active_solves() == 0
+
+
+def test_solve_does_not_depend_on_earlier_calls(ceres_ik, hand):
+    # solve() reuses its thread's SdpIkProblem for the same skeleton and
+    # options (warm start reset): the result must equal a fresh
+    # SdpIkProblem's bit for bit, after calls on other joints and options.
+    # Noise-free: the SDP stops early, far from its wall-clock limit, so two
+    # solves of the same input are comparable bit for bit.
+    a, _ = ceres_ik.synthetic_observations(hand, seed=31)
+    b, _ = ceres_ik.synthetic_observations(hand, seed=32, observe="end")
+    c, _ = ceres_ik.synthetic_observations(hand, seed=33)
+    for positions in (a, b, a, c, c):
+        fresh = ceres_ik.SdpIkProblem(hand).solve(positions)
+        reused = ceres_ik.solve(hand, positions)
+        assert np.array_equal(reused.angles_rad, fresh.angles_rad)
+        assert np.array_equal(reused.root_rotation_wxyz, fresh.root_rotation_wxyz)
+        assert reused.status == fresh.status
+        assert reused.lower_bound_mm2 == fresh.lower_bound_mm2
+    capped = ceres_ik.solve(hand, c, early_stop_iterations=[], **DETERMINISTIC_SDP)
+    fresh = ceres_ik.SdpIkProblem(hand, early_stop_iterations=[], **DETERMINISTIC_SDP).solve(c)
+    assert capped.details["sdp_early_stop_iterations"] == -1
+    assert np.array_equal(capped.angles_rad, fresh.angles_rad)
+    assert capped.details == fresh.details
