@@ -53,6 +53,16 @@ def track_round(hand, frames):
     return frames.shape[0] / wall, r.summary["tracking_frames_per_second"]
 
 
+def thread_pool_round(hand, frames, threads):
+    """Wall time of solve() over `frames` on a pool of `threads` threads."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    start = time.perf_counter()
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(lambda p: ceres_ik.solve(hand, p), frames))
+    return time.perf_counter() - start
+
+
 def ik_bench_round(path, tracking):
     args = [path, "--data_dir=" + DATA, "--skeletons=hand", "--observe=all", "--noise=0",
             "--methods=sdp_ik", "--seed=1"]
@@ -71,6 +81,8 @@ def main():
     p.add_argument("--ik_bench", default="build/tools/ik_bench")
     p.add_argument("--data", default="data")
     p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--pool_rounds", type=int, default=3,
+                   help="rounds of the thread-pool scaling check (1 vs 2 threads)")
     args = p.parse_args()
     global DATA
     DATA = args.data
@@ -98,6 +110,13 @@ def main():
           (args.rounds, m[0], m[1], m[2], m[3], m[0] / m[3], m[1] / m[3]))
     print("track python %.0f frames/s (library %.0f), ik_bench %.0f: python/ik_bench rate %.3f"
           % (m[4], m[5], m[6], m[4] / m[6]))
+    # Thread pool: 100 noisy hand poses (end observed, 10 mm), 1 vs 2 threads.
+    noisy = [ceres_ik.synthetic_observations(hand, 5000 + k, "end", 10.0)[0] for k in range(100)]
+    for k in range(args.pool_rounds):
+        one = thread_pool_round(hand, noisy, 1)
+        two = thread_pool_round(hand, noisy, 2)
+        print("thread pool round %d: 1 thread %.2f s, 2 threads %.2f s: speed-up %.2f"
+              % (k, one, two, one / two), flush=True)
 
 
 if __name__ == "__main__":

@@ -102,7 +102,8 @@ def test_split_chunks_equal_ik_tool(ceres_ik, hand, ik_tool, tmp_path):
     run_ik_tool(ik_tool, "--motion=" + path, "--chunk_frames=20", "--noprogress",
                 "--output=" + tool)
     mine = load_outputs(out)["long0.json"]
-    assert [f["chunk"] for f in mine["frames"]] == [0] * 20 + [1] * 10
+    assert [f["chunk"] for f in mine["frames"]] == [0.0] * 20 + [1.0] * 10
+    assert open(os.path.join(out, "long0.json")).read().count("\"chunk\": 1.0") == 10
     assert without_timings(mine) == without_timings(json.load(open(tool)))
 
 
