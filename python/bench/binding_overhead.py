@@ -9,7 +9,8 @@ solve: the 100 noise-free hand poses with every joint observed that
 from Random(1000003 + p)), each timed around the Python call (wall, with the
 array conversions, a fresh SdpIkProblem, the result's arrays) and, as
 ik_bench reuses one SdpIkProblem without warm start, also through
-ceres_ik.SdpIkProblem(warm_start=False). ik_bench's figure is the median of
+ceres_ik.SdpIkProblem(warm_start=False); and against the same Solve called
+from C++ in this process, alternating pose by pose. ik_bench's figure is the median of
 the library's own total_ms. track: the 2000-frame smooth hand motion of
 ``ik_bench --tracking_frames=2000`` (21 keys, Random(7919 seed + 17)), one
 chunk, reseed at the hand's 0.01 mm; the Python rate is frames over the wall
@@ -42,6 +43,32 @@ def solve_round(hand, frames):
         problem.solve(positions)
         reuse_wall.append((time.perf_counter() - start) * 1e3)
     return statistics.median(wall), statistics.median(inside), statistics.median(reuse_wall)
+
+
+def interleaved_solve_round(hand, frames):
+    """Per pose: solve() from Python, then the same Solve from C++ in this
+    process (ceres_ik._ceres_ik._CppSolveBench: ik_bench's pattern, timed
+    around Solve only). Same process, same load, alternating call by call."""
+    from ceres_ik import _ceres_ik
+
+    bench = _ceres_ik._CppSolveBench(hand)
+    py, cpp = [], []
+    for positions in frames:
+        start = time.perf_counter()
+        ceres_ik.solve(hand, positions)
+        py.append((time.perf_counter() - start) * 1e3)
+        cpp.append(bench.solve_ms(positions))
+    return statistics.median(py), statistics.median(cpp)
+
+
+def interleaved_track_round(hand, frames, options):
+    from ceres_ik import _ceres_ik
+
+    start = time.perf_counter()
+    ceres_ik.track(hand, frames, **options)
+    py = time.perf_counter() - start
+    cpp = _ceres_ik._cpp_track_seconds(hand, frames, **options)
+    return frames.shape[0] / py, frames.shape[0] / cpp
 
 
 def track_round(hand, frames):
@@ -104,6 +131,21 @@ def main():
         print("round %d: solve median ms: python %.3f (SdpIkProblem reused %.3f, library "
               "total_ms %.3f), ik_bench %.3f | track frames/s: python %.0f (library %.0f), "
               "ik_bench %.0f" % ((k,) + rows[-1]), flush=True)
+    # Same process, alternating call by call (the load moves less between
+    # two calls than between two processes).
+    track_options = dict(chunk_size=0, exact_fit_tolerance_mm=0.01, reseed_absolute_mm=0.01)
+    inter = []
+    for k in range(args.rounds):
+        s_py, s_cpp = interleaved_solve_round(hand, frames)
+        t_py, t_cpp = interleaved_track_round(hand, sequence, track_options)
+        inter.append((s_py, s_cpp, t_py, t_cpp))
+        print("interleaved round %d: solve median ms python %.3f, C++ %.3f (%.3f) | track "
+              "frames/s python %.0f, C++ %.0f (%.3f)"
+              % (k, s_py, s_cpp, s_py / s_cpp, t_py, t_cpp, t_py / t_cpp), flush=True)
+    im = [statistics.median(c) for c in zip(*inter)]
+    print("interleaved, median of %d rounds: solve python %.3f ms, C++ %.3f ms (python/C++ "
+          "%.3f); track python %.0f frames/s, C++ %.0f (python/C++ rate %.3f)"
+          % (args.rounds, im[0], im[1], im[0] / im[1], im[2], im[3], im[2] / im[3]))
     m = [statistics.median(c) for c in zip(*rows)]
     print("median of %d rounds: solve python %.3f ms, reused %.3f ms, library %.3f ms, "
           "ik_bench %.3f ms: python/ik_bench %.3f, reused/ik_bench %.3f" %

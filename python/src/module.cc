@@ -377,8 +377,20 @@ struct SolveResult {
   bool certified = false;
   double lower_bound_mm2 = kNaN;
   std::string message;
-  std::string brief_report;
-  std::string full_report;
+  // The summary, formatted on demand (FullReport costs ~5% of a fast
+  // solve): one of the two is set.
+  std::shared_ptr<const SdpIkProblem::Summary> sdp_summary;
+  std::shared_ptr<const LocalIkSolver::Summary> local_summary;
+  std::string BriefReport() const {
+    return sdp_summary     ? sdp_summary->BriefReport()
+           : local_summary ? local_summary->BriefReport()
+                           : "";
+  }
+  std::string FullReport() const {
+    return sdp_summary     ? sdp_summary->FullReport()
+           : local_summary ? local_summary->FullReport()
+                           : "";
+  }
 };
 
 // ik_tool.cc's record of an SDP-IK frame, field for field.
@@ -405,8 +417,7 @@ void FillSdpResult(const SdpIkProblem::Summary& summary, SolveResult* r) {
   r->certified = summary.certified;
   r->lower_bound_mm2 = summary.lower_bound_mm2;
   r->message = summary.message;
-  r->brief_report = summary.BriefReport();
-  r->full_report = summary.FullReport();
+  r->sdp_summary = std::make_shared<const SdpIkProblem::Summary>(summary);
 }
 
 // ik_tool.cc's LocalStatus.
@@ -509,8 +520,7 @@ SolveResult SolveLocal(const SkeletonHandle& skeleton,
                                      std::chrono::steady_clock::now() - start)
                                      .count()}};
   r.message = summary.message;
-  r.brief_report = summary.BriefReport();
-  r.full_report = summary.FullReport();
+  r.local_summary = std::make_shared<const LocalIkSolver::Summary>(summary);
   if (!summary.IsSolutionUsable()) r.frame.pose = Pose();
   return r;
 }
@@ -788,6 +798,57 @@ py::dict ClampReportDict(const LimitClampReport& r) {
   d["max_violation_rad"] = r.max_violation_rad;
   d["outside_per_dof"] = r.outside_per_dof;
   return d;
+}
+
+// The C++ side of python/bench/binding_overhead.py, in the same process as
+// the Python calls it is compared with: ik_bench's pattern (one SdpIkProblem
+// without warm start, observations already in C++), wall-timed around
+// Solve only.
+class CppSolveBench {
+ public:
+  explicit CppSolveBench(const SkeletonHandle& skeleton)
+      : skeleton_(skeleton), problem_(skeleton.skeleton.get(), Options()) {}
+  double SolveMs(const py::object& positions) {
+    const Observations observations =
+        CheckedObservations(skeleton_.get(), positions, py::none());
+    Pose pose;
+    SdpIkProblem::Summary summary;
+    SolveScope scope;
+    const auto start = std::chrono::steady_clock::now();
+    problem_.Solve(observations, &pose, &summary);
+    return std::chrono::duration<double, std::milli>(
+               std::chrono::steady_clock::now() - start)
+        .count();
+  }
+
+ private:
+  static SdpIkProblem::Options Options() {
+    SdpIkProblem::Options options;
+    options.warm_start = false;
+    return options;
+  }
+  SkeletonHandle skeleton_;
+  SdpIkProblem problem_;
+};
+
+// Wall seconds of SequenceSolver::Solve alone on `frames` (converted
+// before the clock starts).
+double CppTrackSeconds(const SkeletonHandle& skeleton, const py::object& frames,
+                       const py::kwargs& kwargs) {
+  SequenceSolver::Options options;
+  ApplyOptions(
+      *SequenceOptionTable(&options), kwargs,
+      [&options](std::string* e) { return options.IsValid(e); }, "track()");
+  const std::vector<Observations> observations =
+      FramesFromArrays(skeleton.get(), frames, py::none());
+  std::vector<SequenceSolver::FrameReport> reports;
+  SequenceSolver::Summary summary;
+  SolveScope scope;
+  const auto start = std::chrono::steady_clock::now();
+  SequenceSolver::Solve(options, skeleton.get(), observations, &reports,
+                        &summary);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+      .count();
 }
 
 }  // namespace
@@ -1199,8 +1260,8 @@ void DefineModule(py::module_& m) {
           },
           "The method's other numbers of ik_tool's output (gap_mm2, "
           "num_starts, ...).")
-      .def_readonly("brief_report", &SolveResult::brief_report)
-      .def_readonly("full_report", &SolveResult::full_report)
+      .def_property_readonly("brief_report", &SolveResult::BriefReport)
+      .def_property_readonly("full_report", &SolveResult::FullReport)
       .def(
           "to_json",
           [](const SolveResult& r) {
@@ -1209,7 +1270,7 @@ void DefineModule(py::module_& m) {
           "ik_tool's result file (docs/ik_tool.md) of this frame.")
       .def("__repr__", [](const SolveResult& r) {
         return "<ceres_ik.SolveResult " + r.frame.status + ": " +
-               r.brief_report + ">";
+               r.BriefReport() + ">";
       });
 
   m.def("solve", &Solve, py::arg("skeleton"), py::arg("positions"),
@@ -1327,6 +1388,12 @@ void DefineModule(py::module_& m) {
         "The options of solve(method=...) or of 'track' with the keyword "
         "overrides applied, as a dict of the keyword names (the library's "
         "defaults without overrides); raises ValueError as solve() does.");
+  py::class_<CppSolveBench>(m, "_CppSolveBench",
+                            "For python/bench/binding_overhead.py.")
+      .def(py::init<const SkeletonHandle&>())
+      .def("solve_ms", &CppSolveBench::SolveMs);
+  m.def("_cpp_track_seconds", &CppTrackSeconds,
+        "For python/bench/binding_overhead.py.");
   m.def(
       "_active_solves", []() { return g_active_solves.load(); },
       "Solves running without the GIL (for tests).");
