@@ -599,6 +599,19 @@ py::dict ToDict(const std::vector<std::pair<std::string, double>>& items) {
   return d;
 }
 
+// ik_output's numbers, integers as Python ints (as the JSON writes them).
+py::dict ToDict(const std::vector<JsonNumber>& items) {
+  py::dict d;
+  for (const JsonNumber& i : items) {
+    if (i.is_integer) {
+      d[py::str(i.name)] = static_cast<long long>(i.value);
+    } else {
+      d[py::str(i.name)] = i.value;
+    }
+  }
+  return d;
+}
+
 std::string ResultsJson(const SkeletonHandle& skeleton,
                         const std::vector<SolveResult>& results,
                         const py::object& frame_numbers) {
