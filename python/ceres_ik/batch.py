@@ -215,7 +215,7 @@ def join_chunks_task(path, out_path, chunk_size, start_time, *parts):
         header, frames = dict(parts[0]["part"][0]), []
         for k, part in enumerate(parts):
             for frame in part["part"][1]:
-                frame["chunk"] = float(k)  # As ik_tool writes it (a double).
+                frame["chunk"] = k  # As ik_tool writes it (an integer).
                 frames.append(frame)
         doc = header
         if len(frames) == 1:

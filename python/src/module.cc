@@ -33,6 +33,7 @@
 #include "ceres_ik/io/urdf.h"
 #include "ceres_ik/local_ik.h"
 #include "ceres_ik/observations.h"
+#include "ceres_ik/pose_evaluation.h"
 #include "ceres_ik/sdp_ik_problem.h"
 #include "ceres_ik/sequence_solver.h"
 #include "ceres_ik/synthetic.h"
@@ -393,28 +394,55 @@ struct SolveResult {
   }
 };
 
-// ik_tool.cc's record of an SDP-IK frame, field for field.
-void FillSdpResult(const SdpIkProblem::Summary& summary, SolveResult* r) {
+// The returned pose judged on its own, as ik_tool.cc does after every
+// solve (pose_evaluation.h): cost, f, largest error, limit violation and,
+// given SDP-IK's summary, the certificate. Left at FrameResult's defaults
+// (and not certified) when there is no valid pose.
+void FillEvaluation(const Skeleton& skeleton,
+                    const SdpIkProblem::Summary* sdp_summary,
+                    FrameResult* result) {
+  PoseEvaluation evaluation;
+  if (!EvaluatePose(skeleton, result->observations, result->pose, sdp_summary,
+                    &evaluation, nullptr)) {
+    return;
+  }
+  result->cost_mm = evaluation.cost_mm;
+  result->objective_f_mm2 = evaluation.objective_f_mm2;
+  result->max_error_mm = evaluation.max_error_mm;
+  result->max_limit_violation_deg =
+      evaluation.max_limit_violation_rad * 180.0 / M_PI;
+  result->certified = evaluation.certified;
+}
+
+// ik_tool.cc's record of an SDP-IK frame, field for field (`ok`: Solve
+// returned a pose).
+void FillSdpResult(const Skeleton& skeleton,
+                   const SdpIkProblem::Summary& summary, bool ok,
+                   SolveResult* r) {
   FrameResult& result = r->frame;
-  result.cost_mm = summary.cost_mm;
-  result.objective_f_mm2 = summary.objective_f_mm2;
   result.status = SdpIkProblem::StatusToString(summary.status);
   result.numbers = {
-      {"sdp_objective", summary.sdp_objective},
-      {"length_scale_mm", summary.length_scale_mm},
-      {"lower_bound_mm2", summary.lower_bound_mm2},
-      {"gap_mm2", summary.gap_mm2},
-      {"gap_tolerance_mm2", summary.gap_tolerance_mm2},
-      {"sdp_early_stop_iterations", summary.sdp_early_stop_iterations}};
-  result.flags = {{"certified", summary.certified},
-                  {"sdp_converged", summary.sdp_summary.termination_type ==
+      Real("sdp_objective", summary.sdp_objective),
+      Real("length_scale_mm", summary.length_scale_mm),
+      Real("lower_bound_mm2", summary.lower_bound_mm2),
+      Real("gap_mm2", summary.gap_mm2),
+      Real("gap_tolerance_mm2", summary.gap_tolerance_mm2),
+      Integer("sdp_early_stop_iterations", summary.sdp_early_stop_iterations)};
+  result.flags = {{"sdp_converged", summary.sdp_summary.termination_type ==
                                         sdp::TerminationType::kConvergence}};
   result.timings_ms = {{"relaxation", summary.relaxation_ms},
                        {"sdp", summary.sdp_ms},
                        {"rounding", summary.rounding_ms},
                        {"refinement", summary.refinement_ms},
                        {"total", summary.total_ms}};
-  r->certified = summary.certified;
+  if (ok) {
+    FillEvaluation(skeleton, &summary, &result);
+  } else {
+    result.pose = Pose();
+    result.cost_mm = summary.cost_mm;
+    result.objective_f_mm2 = summary.objective_f_mm2;
+  }
+  r->certified = result.certified;
   r->lower_bound_mm2 = summary.lower_bound_mm2;
   r->message = summary.message;
   r->sdp_summary = std::make_shared<const SdpIkProblem::Summary>(summary);
@@ -480,8 +508,7 @@ SolveResult SolveSdp(const SkeletonHandle& skeleton, SdpIkProblem* problem,
     SolveScope scope;
     ok = problem->Solve(observations, &r.frame.pose, &summary);
   }
-  FillSdpResult(summary, &r);
-  if (!ok) r.frame.pose = Pose();
+  FillSdpResult(skeleton.get(), summary, ok, &r);
   return r;
 }
 
@@ -507,21 +534,24 @@ SolveResult SolveLocal(const SkeletonHandle& skeleton,
                                          &r.frame.pose, &summary);
   }
   FrameResult& result = r.frame;
-  result.cost_mm = summary.cost_mm;
-  result.objective_f_mm2 = summary.objective_f_mm2;
   result.status = LocalStatus(summary);
-  result.numbers = {{"num_starts", summary.num_starts},
-                    {"num_exact_starts", summary.num_exact_starts},
-                    {"best_start", summary.best_start},
-                    {"max_limit_violation_deg",
-                     summary.max_limit_violation_rad * 180.0 / M_PI}};
+  result.numbers = {Integer("num_starts", summary.num_starts),
+                    Integer("num_exact_starts", summary.num_exact_starts),
+                    Integer("best_start", summary.best_start)};
+  result.flags = {{"hard_limits", summary.hard_limits}};
   result.timings_ms = {{"local", summary.time_ms},
                        {"total", std::chrono::duration<double, std::milli>(
                                      std::chrono::steady_clock::now() - start)
                                      .count()}};
+  if (summary.IsSolutionUsable()) {
+    FillEvaluation(skeleton.get(), nullptr, &result);
+  } else {
+    result.pose = Pose();
+    result.cost_mm = summary.cost_mm;
+    result.objective_f_mm2 = summary.objective_f_mm2;
+  }
   r.message = summary.message;
   r.local_summary = std::make_shared<const LocalIkSolver::Summary>(summary);
-  if (!summary.IsSolutionUsable()) r.frame.pose = Pose();
   return r;
 }
 
@@ -703,14 +733,21 @@ std::string TrackJson(const TrackResult& r, const py::object& frame_numbers) {
     out.pose = f.pose;
     out.observations = r.observations[f.frame];
     out.cost_mm = f.cost_mm;
-    out.objective_f_mm2 =
-        f.status == FrameStatus::kFailure
-            ? -1.0
-            : ObjectiveF(*r.skeleton, r.observations[f.frame], f.pose);
     out.status = FrameStatusToString(f.status);
-    out.numbers = {{"tracking_cost_mm", f.tracking_cost_mm},
-                   {"gap_mm2", f.gap_mm2},
-                   {"chunk", static_cast<double>(f.chunk)}};
+    out.certified = f.status == FrameStatus::kCertified;
+    // tools/ik_sequence.cc: every frame but a failed one re-checked on its
+    // own (no certificate: `certified` is the solver's status).
+    PoseEvaluation evaluation;
+    if (f.status != FrameStatus::kFailure &&
+        EvaluatePose(*r.skeleton, r.observations[f.frame], f.pose, nullptr,
+                     &evaluation, nullptr)) {
+      out.objective_f_mm2 = evaluation.objective_f_mm2;
+      out.max_error_mm = evaluation.max_error_mm;
+      out.max_limit_violation_deg =
+          evaluation.max_limit_violation_rad * 180.0 / M_PI;
+    }
+    out.numbers = {Real("tracking_cost_mm", f.tracking_cost_mm),
+                   Real("gap_mm2", f.gap_mm2), Integer("chunk", f.chunk)};
     out.flags = {{"sdp_ik", f.method_used == SequenceMethod::kSdpIk},
                  {"reseeded", f.method == SequenceMethod::kReseeded}};
     out.timings_ms = {{"total", f.time_ms}};
@@ -1252,10 +1289,22 @@ void DefineModule(py::module_& m) {
       .def_property_readonly(
           "objective_f_mm2",
           [](const SolveResult& r) { return r.frame.objective_f_mm2; })
+      .def_property_readonly(
+          "max_error_mm",
+          [](const SolveResult& r) { return r.frame.max_error_mm; },
+          "Largest ||x_j - y_j|| over the observed joints (mm; -1 without "
+          "a pose), as ik_tool's output.")
+      .def_property_readonly(
+          "max_limit_violation_deg",
+          [](const SolveResult& r) { return r.frame.max_limit_violation_deg; },
+          "Largest joint-limit violation of the pose (deg), as ik_tool's "
+          "output.")
       .def_readonly("lower_bound_mm2", &SolveResult::lower_bound_mm2,
                     "SDP-IK's certified lower bound d on min f (mm^2); NaN for "
                     "the local solver.")
-      .def_readonly("certified", &SolveResult::certified)
+      .def_readonly("certified", &SolveResult::certified,
+                    "Whether SDP-IK's lower bound certifies the returned pose "
+                    "(EvaluatePose, as ik_tool's output); False for local.")
       .def_property_readonly(
           "status", [](const SolveResult& r) { return r.frame.status; },
           "As ik_tool's output: certified_global_optimum, not_certified, "

@@ -206,9 +206,19 @@ py::dict OptionTable::ToDict() const {
   return out;
 }
 
-void ApplyOptions(const OptionTable& table, const py::dict& kwargs,
-                  const std::function<bool(std::string*)>& is_valid,
-                  const std::string& context, const std::string& prefix) {
+namespace {
+
+// The option (dotted name and repr of its value) after which the struct
+// became, and stayed, invalid; empty while it is valid.
+struct InvalidSince {
+  std::string name;
+  std::string value;
+};
+
+void ApplyOptionValues(const OptionTable& table, const py::dict& kwargs,
+                       const std::function<bool(std::string*)>& is_valid,
+                       const std::string& context, const std::string& prefix,
+                       InvalidSince* invalid_since) {
   for (const auto& item : kwargs) {
     const std::string name = py::str(item.first);
     const std::string dotted = prefix + name;
@@ -230,8 +240,9 @@ void ApplyOptions(const OptionTable& table, const py::dict& kwargs,
                               "' must be a dict of its fields (got " +
                               TypeName(item.second) + ")");
       }
-      ApplyOptions(*field.nested, py::reinterpret_borrow<py::dict>(item.second),
-                   is_valid, context, dotted + ".");
+      ApplyOptionValues(*field.nested,
+                        py::reinterpret_borrow<py::dict>(item.second), is_valid,
+                        context, dotted + ".", invalid_since);
       continue;
     }
     std::string reason;
@@ -239,11 +250,30 @@ void ApplyOptions(const OptionTable& table, const py::dict& kwargs,
       throw py::value_error("option '" + dotted + "' " + reason);
     }
     std::string error;
-    if (!is_valid(&error)) {
-      throw py::value_error("invalid option '" + dotted + "' = " +
-                            std::string(py::repr(item.second)) + ": " + error);
+    if (is_valid(&error)) {
+      *invalid_since = InvalidSince();
+    } else if (invalid_since->name.empty()) {
+      *invalid_since = {dotted, std::string(py::repr(item.second))};
     }
   }
+}
+
+}  // namespace
+
+void ApplyOptions(const OptionTable& table, const py::dict& kwargs,
+                  const std::function<bool(std::string*)>& is_valid,
+                  const std::string& context, const std::string& prefix) {
+  InvalidSince invalid_since;
+  ApplyOptionValues(table, kwargs, is_valid, context, prefix, &invalid_since);
+  // The whole set is checked, so options that only go together (e.g.
+  // local_method='lbfgs' with hard_limits=False) do so in any order.
+  std::string error;
+  if (is_valid(&error)) return;
+  if (invalid_since.name.empty()) {
+    throw py::value_error("invalid options for " + context + ": " + error);
+  }
+  throw py::value_error("invalid option '" + invalid_since.name +
+                        "' = " + invalid_since.value + ": " + error);
 }
 
 namespace {

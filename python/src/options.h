@@ -60,10 +60,11 @@ class OptionTable {
   std::map<std::string, Field> fields_;
 };
 
-// Applies `kwargs` through `table`; after each value `is_valid` checks the
-// whole struct. Throws pybind11::value_error naming the (dotted) option on
-// an unknown name, a wrong type or an invalid value. `context` names the
-// method in messages ("sdp_ik").
+// Applies `kwargs` through `table`, then `is_valid` checks the whole struct
+// (so options that only go together may come in any order). Throws
+// pybind11::value_error naming the (dotted) option on an unknown name, a
+// wrong type or an invalid value (the option after which the struct became
+// and stayed invalid). `context` names the method in messages ("sdp_ik").
 void ApplyOptions(const OptionTable& table, const pybind11::dict& kwargs,
                   const std::function<bool(std::string*)>& is_valid,
                   const std::string& context, const std::string& prefix = "");

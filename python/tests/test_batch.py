@@ -102,8 +102,10 @@ def test_split_chunks_equal_ik_tool(ceres_ik, hand, ik_tool, tmp_path):
     run_ik_tool(ik_tool, "--motion=" + path, "--chunk_frames=20", "--noprogress",
                 "--output=" + tool)
     mine = load_outputs(out)["long0.json"]
-    assert [f["chunk"] for f in mine["frames"]] == [0.0] * 20 + [1.0] * 10
-    assert open(os.path.join(out, "long0.json")).read().count("\"chunk\": 1.0") == 10
+    # ik_tool writes the chunk index as a JSON integer.
+    chunks = [f["chunk"] for f in mine["frames"]]
+    assert chunks == [0] * 20 + [1] * 10 and all(type(c) is int for c in chunks)
+    assert open(os.path.join(out, "long0.json")).read().count("\"chunk\": 1,") == 10
     assert without_timings(mine) == without_timings(json.load(open(tool)))
 
 

@@ -138,8 +138,15 @@ def test_options_are_applied(ceres_ik, hand):
     r = ceres_ik.solve(hand, positions, early_stop_iterations=[], sdp={"max_iterations": 2})
     assert r.details["sdp_converged"] is False
     assert r.details["sdp_early_stop_iterations"] == -1
-    local = ceres_ik.options("local", num_starts=4, local_method="lbfgs")
+    # A line-search minimiser takes no bounds: it needs the eq. (16) penalty
+    # (hard_limits=False, ik_tool's --limits=penalty).
+    local = ceres_ik.options("local", num_starts=4, local_method="lbfgs", hard_limits=False)
     assert local["num_starts"] == 4 and local["local_method"] == "lbfgs"
+    assert local["hard_limits"] is False
+    # The whole set is checked: the order of the keywords does not matter.
+    assert ceres_ik.options("local", hard_limits=False, local_method="lbfgs", num_starts=4) == local
+    with pytest.raises(ValueError, match="hard_limits"):
+        ceres_ik.options("local", local_method="lbfgs")
     r = ceres_ik.solve(hand, positions, method="local", num_starts=4)
     assert r.details["num_starts"] == 4 and r.status in ("converged", "no_convergence")
 
