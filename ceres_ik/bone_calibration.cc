@@ -38,11 +38,11 @@ class CalibratedPositionResidual {
                              const Eigen::Vector3d& observed, double weight)
       : skeleton_(skeleton),
         joint_(joint),
+        chain_(skeleton->position_chain(joint)),
         observed_(observed),
         sqrt_weight_(std::sqrt(weight)) {
-    const std::vector<int>& chain = skeleton->position_chain(joint);
-    const int first_scale_block =
-        2 + static_cast<int>(skeleton->moving_ancestors(joint).size());
+    const std::vector<int>& chain = chain_;
+    const int first_scale_block = 2 + skeleton->num_moving_ancestors(joint);
     chain_scale_block_.assign(chain.size(), -1);
     for (size_t i = 0; i < chain.size(); ++i) {
       const OneDofFrame& frame = skeleton->frame(chain[i]);
@@ -59,7 +59,7 @@ class CalibratedPositionResidual {
   bool operator()(T const* const* parameters, T* residuals) const {
     Matrix3<T> world_R = QuaternionXyzwToRotation(parameters[1]);
     Vector3<T> p(parameters[0][0], parameters[0][1], parameters[0][2]);
-    const std::vector<int>& chain = skeleton_->position_chain(joint_);
+    const std::vector<int>& chain = chain_;
     int ancestor = 1;  // Angle blocks start at parameters[2].
     int last_joint = -1;
     for (size_t i = 0; i < chain.size(); ++i) {
@@ -112,6 +112,7 @@ class CalibratedPositionResidual {
  private:
   const Skeleton* skeleton_;
   int joint_;
+  std::vector<int> chain_;  // skeleton_->position_chain(joint_).
   Eigen::Vector3d observed_;
   double sqrt_weight_;
   std::vector<int> chain_scale_block_;  // Per chain entry: block or -1.

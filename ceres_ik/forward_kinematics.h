@@ -120,17 +120,18 @@ inline std::vector<Eigen::Vector3d> JointPositions(const Skeleton& skeleton,
   return positions;
 }
 
-// Position of joint j only, walking its chain (O(depth), not O(frames)).
-// `angles` is the full DOF vector. Used by the per-joint auto-diff residual.
+// Position of joint j only, walking its chain `chain` =
+// skeleton.position_chain(j) (O(depth), not O(frames)). joint_angles[k]
+// points at the DOF angles of moving_ancestors(j)[k]. Used by the per-joint
+// auto-diff residual, which keeps the chain.
 template <typename T>
-Vector3<T> ChainJointPosition(const Skeleton& skeleton, int j,
+Vector3<T> ChainJointPosition(const Skeleton& skeleton,
+                              const std::vector<int>& chain,
                               const T* world_t_root,
                               const Matrix3<T>& world_R_root,
                               const T* const* joint_angles) {
-  // joint_angles[k] points at the DOF angles of moving_ancestors(j)[k].
   Vector3<T> p(world_t_root[0], world_t_root[1], world_t_root[2]);
   Matrix3<T> world_R = world_R_root;
-  const std::vector<int>& chain = skeleton.position_chain(j);
   int ancestor = -1;
   int last_joint = -1;
   for (size_t i = 0; i < chain.size(); ++i) {
@@ -150,6 +151,16 @@ Vector3<T> ChainJointPosition(const Skeleton& skeleton, int j,
     }
   }
   return p;
+}
+
+// The same for joint j, computing its chain (one allocation per call).
+template <typename T>
+Vector3<T> ChainJointPosition(const Skeleton& skeleton, int j,
+                              const T* world_t_root,
+                              const Matrix3<T>& world_R_root,
+                              const T* const* joint_angles) {
+  return ChainJointPosition<T>(skeleton, skeleton.position_chain(j),
+                               world_t_root, world_R_root, joint_angles);
 }
 
 }  // namespace ceres_ik

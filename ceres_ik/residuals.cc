@@ -7,11 +7,13 @@ JointPositionCostFunction::JointPositionCostFunction(
     double weight)
     : skeleton_(skeleton),
       joint_(joint),
+      chain_(skeleton->position_chain(joint)),
+      ancestors_(skeleton->moving_ancestors(joint)),
       observed_(observed),
       sqrt_weight_(std::sqrt(weight)) {
   mutable_parameter_block_sizes()->push_back(3);
   mutable_parameter_block_sizes()->push_back(4);
-  for (int a : skeleton->moving_ancestors(joint)) {
+  for (int a : ancestors_) {
     mutable_parameter_block_sizes()->push_back(skeleton->num_dofs_of(a));
   }
   set_num_residuals(3);
@@ -34,7 +36,7 @@ bool JointPositionCostFunction::Evaluate(double const* const* parameters,
   // Chain FK, remembering each DOF's world axis and origin. A chain has at
   // most 3 DOF per joint, so a fixed buffer per call is enough for any tree
   // depth the Skeleton accepts; it is sized from the chain.
-  const std::vector<int>& chain = skeleton.position_chain(joint_);
+  const std::vector<int>& chain = chain_;
   const int max_dofs = 3 * static_cast<int>(chain.size());
   Eigen::Matrix<double, 3, Eigen::Dynamic> omega(3, max_dofs);
   Eigen::Matrix<double, 3, Eigen::Dynamic> origin(3, max_dofs);
@@ -90,7 +92,7 @@ bool JointPositionCostFunction::Evaluate(double const* const* parameters,
   }
   // Angle blocks: column k of block a is DOF k of moving_ancestors[a].
   int column = 0;
-  const std::vector<int>& ancestors = skeleton.moving_ancestors(joint_);
+  const std::vector<int>& ancestors = ancestors_;
   for (size_t a = 0; a < ancestors.size(); ++a) {
     const int k = skeleton.num_dofs_of(ancestors[a]);
     double* block = jacobians[2 + a];

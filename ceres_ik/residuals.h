@@ -36,6 +36,7 @@ class JointPositionResidual {
                         const Eigen::Vector3d& observed, double weight)
       : skeleton_(skeleton),
         joint_(joint),
+        chain_(skeleton->position_chain(joint)),
         observed_(observed),
         sqrt_weight_(std::sqrt(weight)) {}
 
@@ -43,7 +44,7 @@ class JointPositionResidual {
   bool operator()(T const* const* parameters, T* residuals) const {
     const Matrix3<T> world_R_root = QuaternionXyzwToRotation(parameters[1]);
     const Vector3<T> x = ChainJointPosition<T>(
-        *skeleton_, joint_, parameters[0], world_R_root, parameters + 2);
+        *skeleton_, chain_, parameters[0], world_R_root, parameters + 2);
     for (int k = 0; k < 3; ++k) {
       residuals[k] = T(sqrt_weight_) * (x[k] - T(observed_[k]));
     }
@@ -80,6 +81,7 @@ class JointPositionResidual {
  private:
   const Skeleton* skeleton_;
   int joint_;
+  std::vector<int> chain_;  // skeleton_->position_chain(joint_).
   Eigen::Vector3d observed_;
   double sqrt_weight_;
 };
@@ -107,6 +109,8 @@ class JointPositionCostFunction : public ceres::CostFunction {
  private:
   const Skeleton* skeleton_;
   int joint_;
+  std::vector<int> chain_;      // skeleton_->position_chain(joint_).
+  std::vector<int> ancestors_;  // skeleton_->moving_ancestors(joint_).
   Eigen::Vector3d observed_;
   double sqrt_weight_;
 };

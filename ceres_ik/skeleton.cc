@@ -1,8 +1,12 @@
 #include "ceres_ik/skeleton.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
+
+#include "ceres_ik/internal/safe_normalize.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace {
@@ -20,7 +24,7 @@ std::string JointLabel(const JointSpec& joint, int index) {
   if (joint.name.empty()) {
     s << "joint #" << index;
   } else {
-    s << "joint '" << joint.name << "'";
+    s << "joint " << sdp::internal::Quote(joint.name);
   }
   return s.str();
 }
@@ -47,7 +51,9 @@ bool ValidateJoint(const JointSpec& joint, int index, bool is_root,
   if (!joint.rest_rotation.coeffs().allFinite()) {
     return SetError(error, label + ": field 'rest_rotation' is not finite");
   }
-  if (joint.rest_rotation.norm() < kMinQuaternionNorm) {
+  // The largest coefficient, not the norm: the norm of a finite quaternion
+  // with coefficients near 1e308 overflows.
+  if (joint.rest_rotation.coeffs().cwiseAbs().maxCoeff() < kMinQuaternionNorm) {
     return SetError(error,
                     label + ": field 'rest_rotation' is a zero quaternion");
   }
@@ -76,7 +82,7 @@ bool ValidateJoint(const JointSpec& joint, int index, bool is_root,
     if (!AllFinite(dof.axis)) {
       return SetError(error, dof_label + ": field 'axis' is not finite");
     }
-    if (dof.axis.norm() == 0.0) {
+    if (internal::IsZeroVector(dof.axis)) {
       return SetError(error, dof_label + ": field 'axis' is the zero vector");
     }
     if (!std::isfinite(dof.lower) || !std::isfinite(dof.upper)) {
@@ -120,9 +126,10 @@ bool Skeleton::Create(const std::string& name,
                     "parent links form a cycle");
   }
   if (roots.size() > 1) {
-    return SetError(error, "several root joints (without field 'parent'): '" +
-                               joints[roots[0]].name + "' and '" +
-                               joints[roots[1]].name + "'");
+    return SetError(error, "several root joints (without field 'parent'): " +
+                               sdp::internal::Quote(joints[roots[0]].name) +
+                               " and " +
+                               sdp::internal::Quote(joints[roots[1]].name));
   }
   std::vector<int> input_parent(joints.size(), -1);
   for (int i = 0; i < static_cast<int>(joints.size()); ++i) {
@@ -131,8 +138,8 @@ bool Skeleton::Create(const std::string& name,
     auto it = index_of.find(joint.parent);
     if (it == index_of.end()) {
       return SetError(error, JointLabel(joint, i) +
-                                 ": field 'parent' names unknown joint '" +
-                                 joint.parent + "'");
+                                 ": field 'parent' names unknown joint " +
+                                 sdp::internal::Quote(joint.parent));
     }
     if (it->second == i) {
       return SetError(error, JointLabel(joint, i) +
@@ -145,32 +152,46 @@ bool Skeleton::Create(const std::string& name,
     if (!ValidateJoint(joints[i], i, i == roots[0], error)) return false;
   }
 
-  // Order parents before children: repeatedly sweep the input order, which
-  // keeps an already topological order unchanged.
-  std::vector<int> order;
-  std::vector<int> new_index(joints.size(), -1);
-  order.reserve(joints.size());
-  bool progress = true;
-  while (order.size() < joints.size() && progress) {
-    progress = false;
-    for (int i = 0; i < static_cast<int>(joints.size()); ++i) {
-      if (new_index[i] >= 0) continue;
-      const int p = input_parent[i];
-      if (p < 0 || new_index[p] >= 0) {
-        new_index[i] = static_cast<int>(order.size());
-        order.push_back(i);
-        progress = true;
+  // Order parents before children as repeated sweeps of the input order
+  // would (which keeps an already topological order unchanged), in O(n):
+  // joint i is placed in sweep sweep[i] = sweep[p] if its parent p comes
+  // before it in the input, else sweep[p] + 1, and within a sweep in input
+  // order.
+  const int num_joints = static_cast<int>(joints.size());
+  std::vector<std::vector<int>> input_children(joints.size());
+  for (int i = 0; i < num_joints; ++i) {
+    if (input_parent[i] >= 0) input_children[input_parent[i]].push_back(i);
+  }
+  std::vector<int> sweep(joints.size(), -1);
+  int num_sweeps = 1;
+  {
+    std::vector<int> stack = {roots[0]};
+    sweep[roots[0]] = 0;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      for (int c : input_children[p]) {
+        sweep[c] = c > p ? sweep[p] : sweep[p] + 1;
+        num_sweeps = std::max(num_sweeps, sweep[c] + 1);
+        stack.push_back(c);
       }
     }
   }
-  if (order.size() < joints.size()) {
-    for (int i = 0; i < static_cast<int>(joints.size()); ++i) {
-      if (new_index[i] < 0) {
-        return SetError(error, JointLabel(joints[i], i) +
-                                   ": field 'parent' is part of a cycle "
-                                   "(the joint is not connected to the root)");
-      }
+  for (int i = 0; i < num_joints; ++i) {
+    if (sweep[i] < 0) {
+      return SetError(error, JointLabel(joints[i], i) +
+                                 ": field 'parent' is part of a cycle "
+                                 "(the joint is not connected to the root)");
     }
+  }
+  std::vector<int> sweep_start(num_sweeps + 1, 0);
+  for (int i = 0; i < num_joints; ++i) ++sweep_start[sweep[i] + 1];
+  for (int k = 0; k < num_sweeps; ++k) sweep_start[k + 1] += sweep_start[k];
+  std::vector<int> order(joints.size());
+  std::vector<int> new_index(joints.size(), -1);
+  for (int i = 0; i < num_joints; ++i) {
+    new_index[i] = sweep_start[sweep[i]]++;
+    order[new_index[i]] = i;
   }
 
   Skeleton s;
@@ -182,12 +203,11 @@ bool Skeleton::Create(const std::string& name,
   s.first_dof_.assign(n, 0);
   s.position_frame_.assign(n, -1);
   s.rotation_frame_.assign(n, -1);
-  s.position_chains_.assign(n, {});
-  s.moving_ancestors_.assign(n, {});
+  s.num_moving_ancestors_.assign(n, 0);
   for (int k = 0; k < n; ++k) {
     JointSpec joint = joints[order[k]];
-    joint.rest_rotation.normalize();
-    for (DofSpec& dof : joint.dofs) dof.axis.normalize();
+    internal::SafeNormalize(&joint.rest_rotation.coeffs());
+    for (DofSpec& dof : joint.dofs) internal::SafeNormalize(&dof.axis);
     s.joints_.push_back(joint);
     const int p = input_parent[order[k]];
     s.parents_[k] = p < 0 ? -1 : new_index[p];
@@ -233,26 +253,43 @@ bool Skeleton::Create(const std::string& name,
     }
     s.rotation_frame_[j] = static_cast<int>(s.frames_.size()) - 1;
     if (p >= 0) {
-      s.position_chains_[j] = s.position_chains_[p];
-      // The parent's auxiliary frames (its 2nd and 3rd DOF) sit at its
-      // position but still rotate everything below.
-      for (int f = s.position_frame_[p] + 1; f <= s.rotation_frame_[p]; ++f) {
-        s.position_chains_[j].push_back(f);
-      }
-      s.position_chains_[j].push_back(s.position_frame_[j]);
-      s.moving_ancestors_[j] = s.moving_ancestors_[p];
-      if (!s.joints_[p].dofs.empty()) s.moving_ancestors_[j].push_back(p);
+      s.num_moving_ancestors_[j] =
+          s.num_moving_ancestors_[p] + (s.joints_[p].dofs.empty() ? 0 : 1);
     }
   }
+  s.joints_by_name_.resize(n);
+  for (int j = 0; j < n; ++j) s.joints_by_name_[j] = j;
+  std::sort(
+      s.joints_by_name_.begin(), s.joints_by_name_.end(),
+      [&s](int a, int b) { return s.joints_[a].name < s.joints_[b].name; });
   *skeleton = std::move(s);
   return true;
 }
 
 int Skeleton::FindJoint(const std::string& name) const {
-  for (int j = 0; j < num_joints(); ++j) {
-    if (joints_[j].name == name) return j;
+  const auto it = std::lower_bound(
+      joints_by_name_.begin(), joints_by_name_.end(), name,
+      [this](int j, const std::string& n) { return joints_[j].name < n; });
+  if (it == joints_by_name_.end() || joints_[*it].name != name) return -1;
+  return *it;
+}
+
+std::vector<int> Skeleton::position_chain(int j) const {
+  std::vector<int> chain;
+  for (int f = position_frame_[j]; f > 0; f = frames_[f].parent) {
+    chain.push_back(f);
   }
-  return -1;
+  std::reverse(chain.begin(), chain.end());
+  return chain;
+}
+
+std::vector<int> Skeleton::moving_ancestors(int j) const {
+  std::vector<int> ancestors(num_moving_ancestors_[j]);
+  int k = num_moving_ancestors_[j];
+  for (int a = parents_[j]; a >= 0; a = parents_[a]) {
+    if (!joints_[a].dofs.empty()) ancestors[--k] = a;
+  }
+  return ancestors;
 }
 
 std::string Skeleton::DofName(int i) const {

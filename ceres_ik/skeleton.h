@@ -110,7 +110,7 @@ class Skeleton {
   int num_joints() const { return static_cast<int>(joints_.size()); }
   const JointSpec& joint(int j) const { return joints_[j]; }
   const std::vector<JointSpec>& joints() const { return joints_; }
-  // Index of the joint with this name, or -1.
+  // Index of the joint with this name, or -1. O(log n).
   int FindJoint(const std::string& name) const;
   int parent(int j) const { return parents_[j]; }  // -1 for the root.
   const std::vector<int>& children(int j) const { return children_[j]; }
@@ -139,15 +139,18 @@ class Skeleton {
   // The frame whose rotation is joint j's rotation: its last frame.
   int rotation_frame(int j) const { return rotation_frame_[j]; }
   // Frames from the root (exclusive) to position_frame(j) (inclusive), in
-  // order: the chain FK of joint j's position walks these.
-  const std::vector<int>& position_chain(int j) const {
-    return position_chains_[j];
-  }
+  // order: the chain FK of joint j's position walks these. Computed on each
+  // call in O(depth of j) by walking the parent links (the skeleton stores
+  // no per-joint chains, so that it is linear in the number of joints); keep
+  // the vector where a loop needs it repeatedly (e.g. a residual's
+  // Evaluate).
+  std::vector<int> position_chain(int j) const;
   // Joints with DOF whose angles move joint j's position (strict ancestors
-  // with at least one DOF), root side first.
-  const std::vector<int>& moving_ancestors(int j) const {
-    return moving_ancestors_[j];
-  }
+  // with at least one DOF), root side first. O(depth of j) per call, as
+  // position_chain.
+  std::vector<int> moving_ancestors(int j) const;
+  // moving_ancestors(j).size(), in O(1).
+  int num_moving_ancestors(int j) const { return num_moving_ancestors_[j]; }
 
  private:
   std::string name_;
@@ -159,8 +162,9 @@ class Skeleton {
   std::vector<OneDofFrame> frames_;
   std::vector<int> position_frame_;
   std::vector<int> rotation_frame_;
-  std::vector<std::vector<int>> position_chains_;
-  std::vector<std::vector<int>> moving_ancestors_;
+  std::vector<int> num_moving_ancestors_;
+  // Joint indices sorted by name, for FindJoint in O(log n).
+  std::vector<int> joints_by_name_;
 };
 
 }  // namespace ceres_ik

@@ -1,11 +1,13 @@
 #include "ceres_ik/skeleton.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include "ceres_ik/io/skeleton_json.h"
+#include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
 #include "tests/test_data.h"
 #include "tests/test_skeletons.h"
@@ -323,6 +325,115 @@ TEST(Skeleton, NormalisesAxesAndRestRotations) {
   EXPECT_FALSE(
       skeleton.frame(skeleton.position_frame(skeleton.FindJoint("hand")))
           .has_rest_rotation);
+}
+
+// Issue 19: an axis [1e200, 1e200, 0] overflowed its norm and became the
+// zero vector; a tiny one underflowed to zero.
+TEST(Skeleton, NormalisesHugeAndTinyAxesWithoutOverflow) {
+  std::vector<JointSpec> joints = ValidArm();
+  joints[2].dofs[0].axis = Eigen::Vector3d(1e200, 1e200, 0);
+  joints[1].dofs[1].axis = Eigen::Vector3d(0, 0, -1e-300);
+  joints[2].rest_rotation = Eigen::Quaterniond(1e300, 0, 0, 1e300);
+  Skeleton skeleton;
+  std::string error;
+  ASSERT_TRUE(Skeleton::Create("arm", joints, &skeleton, &error)) << error;
+  const int elbow = skeleton.FindJoint("elbow");
+  const Eigen::Vector3d axis = skeleton.joint(elbow).dofs[0].axis;
+  EXPECT_NEAR(axis.x(), M_SQRT1_2, kNormalisationTolerance);
+  EXPECT_NEAR(axis.y(), M_SQRT1_2, kNormalisationTolerance);
+  EXPECT_EQ(axis.z(), 0.0);
+  EXPECT_EQ(skeleton.joint(skeleton.FindJoint("shoulder")).dofs[1].axis,
+            Eigen::Vector3d(0, 0, -1));
+  EXPECT_NEAR(skeleton.joint(elbow).rest_rotation.w(), M_SQRT1_2,
+              kNormalisationTolerance);
+  EXPECT_NEAR(skeleton.joint(elbow).rest_rotation.z(), M_SQRT1_2,
+              kNormalisationTolerance);
+}
+
+// The order Create documents ("parents before children, keeping the given
+// order where it already is one"), computed the way the old code did:
+// sweeps over the input until every joint is placed. O(n * depth).
+std::vector<std::string> OrderBySweeps(const std::vector<JointSpec>& joints) {
+  std::vector<std::string> order;
+  std::vector<bool> placed(joints.size(), false);
+  auto is_placed = [&](const std::string& name) {
+    for (size_t i = 0; i < joints.size(); ++i) {
+      if (joints[i].name == name) return static_cast<bool>(placed[i]);
+    }
+    return false;
+  };
+  while (order.size() < joints.size()) {
+    for (size_t i = 0; i < joints.size(); ++i) {
+      if (!placed[i] &&
+          (joints[i].parent.empty() || is_placed(joints[i].parent))) {
+        placed[i] = true;
+        order.push_back(joints[i].name);
+      }
+    }
+  }
+  return order;
+}
+
+TEST(Skeleton, OrderOfShuffledTreesEqualsRepeatedSweeps) {
+  Random random(19);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 1 + static_cast<int>(random.Next() % 40);
+    std::vector<JointSpec> joints(n);
+    for (int i = 0; i < n; ++i) {
+      joints[i].name = "j" + std::to_string(i);
+      if (i > 0) {
+        joints[i].parent = "j" + std::to_string(random.Next() % i);
+        joints[i].offset = Eigen::Vector3d(1, 0, 0);
+      }
+    }
+    for (int i = n - 1; i > 0; --i) {  // Fisher-Yates.
+      std::swap(joints[i], joints[random.Next() % (i + 1)]);
+    }
+    Skeleton skeleton;
+    std::string error;
+    ASSERT_TRUE(Skeleton::Create("t", joints, &skeleton, &error)) << error;
+    const std::vector<std::string> expected = OrderBySweeps(joints);
+    for (int j = 0; j < n; ++j) {
+      EXPECT_EQ(skeleton.joint(j).name, expected[j]) << "trial " << trial;
+      EXPECT_EQ(skeleton.FindJoint(expected[j]), j);
+    }
+  }
+}
+
+// Issue 19: Create stored every joint's chain and ancestor list, quadratic
+// in depth (5k / 10k / 20k-joint chains: 0.15 / 0.50 / 1.77 GB; 100k would
+// be ~40 GB). Now linear: a 100k-joint chain, whose chains are computed on
+// request.
+TEST(Skeleton, HundredThousandJointChain) {
+  constexpr int kJoints = 100000;
+  std::vector<JointSpec> joints(kJoints);
+  for (int i = 0; i < kJoints; ++i) {
+    joints[i].name = "j" + std::to_string(i);
+    if (i > 0) {
+      joints[i].parent = "j" + std::to_string(i - 1);
+      joints[i].offset = Eigen::Vector3d(1, 0, 0);
+      joints[i].dofs.push_back(Dof(Eigen::Vector3d::UnitZ(), -1, 1));
+    }
+  }
+  // Given leaf first: the order must still come out root first.
+  std::reverse(joints.begin(), joints.end());
+  Skeleton skeleton;
+  std::string error;
+  ASSERT_TRUE(Skeleton::Create("chain", joints, &skeleton, &error)) << error;
+  ASSERT_EQ(skeleton.num_joints(), kJoints);
+  const int leaf = skeleton.FindJoint("j99999");
+  EXPECT_EQ(leaf, kJoints - 1);
+  EXPECT_EQ(skeleton.FindJoint("j54321"), 54321);
+  EXPECT_EQ(skeleton.num_moving_ancestors(leaf), kJoints - 2);
+  const std::vector<int> chain = skeleton.position_chain(leaf);
+  ASSERT_EQ(chain.size(), static_cast<size_t>(kJoints - 1));
+  for (int k = 0; k < kJoints - 1; ++k) {
+    ASSERT_EQ(chain[k], skeleton.position_frame(k + 1));
+  }
+  const std::vector<int> ancestors = skeleton.moving_ancestors(leaf);
+  ASSERT_EQ(ancestors.size(), static_cast<size_t>(kJoints - 2));
+  EXPECT_EQ(ancestors.front(), 1);
+  EXPECT_EQ(ancestors.back(), kJoints - 2);
 }
 
 TEST(Skeleton, DataSkeletonsHaveThePapersDofCounts) {
