@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <unordered_map>
 #include <utility>
 
 #include "sdp/internal/logging.h"
@@ -232,8 +233,18 @@ bool Problem::Validate(std::string* error) const {
       return false;
     }
   }
-  std::vector<std::vector<char>> used(num_blocks());
-  for (int k = 0; k < num_blocks(); ++k) used[k].assign(block_sizes_[k], 0);
+  // int total_size() must not overflow.
+  long long total = 0;
+  for (int k = 0; k < num_blocks(); ++k) total += block_sizes_[k];
+  if (total > std::numeric_limits<int>::max()) {
+    *error = "the blocks have " + std::to_string(total) +
+             " rows in all (at most 2^31 - 1)";
+    return false;
+  }
+  // Rows taken by identity sub-blocks, only for the blocks that have one (a
+  // row flag for every block allocated gigabytes for a file with large
+  // blocks and no sub-block).
+  std::unordered_map<int, std::vector<char>> used;
   for (size_t s = 0; s < identity_subblocks_.size(); ++s) {
     const IdentitySubblock& sb = identity_subblocks_[s];
     const std::string where = "identity sub-block " + std::to_string(s);
@@ -242,7 +253,7 @@ bool Problem::Validate(std::string* error) const {
       return false;
     }
     if (sb.size < 1 || sb.start < 0 ||
-        sb.start + sb.size > block_sizes_[sb.block]) {
+        static_cast<long long>(sb.start) + sb.size > block_sizes_[sb.block]) {
       *error = where + ": rows [" + std::to_string(sb.start) + ", " +
                std::to_string(sb.start + sb.size) + ") outside block " +
                std::to_string(sb.block);
@@ -256,13 +267,15 @@ bool Problem::Validate(std::string* error) const {
       *error = where + ": scale must be positive and finite";
       return false;
     }
+    std::vector<char>& rows = used[sb.block];
+    if (rows.empty()) rows.assign(block_sizes_[sb.block], 0);
     for (int r = sb.start; r < sb.start + sb.size; ++r) {
-      if (used[sb.block][r]) {
+      if (rows[r]) {
         *error = where + ": row " + std::to_string(r) +
                  " already in another identity sub-block";
         return false;
       }
-      used[sb.block][r] = 1;
+      rows[r] = 1;
     }
   }
   return true;

@@ -1,5 +1,7 @@
 #include "sdp/sdpa_io.h"
 
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -12,10 +14,13 @@
 #include <vector>
 
 #include "sdp/internal/logging.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace sdp {
 namespace {
+
+using internal::Quote;
 
 // Splits a line at whitespace and the SDPA separators , ( ) { }.
 std::vector<std::string> Tokenize(const std::string& line) {
@@ -98,19 +103,22 @@ class Reader {
       return Fail(line_number_, "missing m (number of constraints)", error);
     long m = 0;
     if (!ParseInt(tok[0], &m) || m < 0 || m > 100000000) {
-      return Fail(line_number_,
-                  "expected the number of constraints m, got '" + tok[0] + "'",
-                  error);
+      return Fail(
+          line_number_,
+          "expected the number of constraints m, got " + Quote(tok[0]) + "",
+          error);
     }
     if (!NextLine(&tok))
       return Fail(line_number_, "missing number of blocks", error);
     long nblocks = 0;
     if (!ParseInt(tok[0], &nblocks) || nblocks <= 0 || nblocks > 10000000) {
-      return Fail(line_number_,
-                  "expected a positive number of blocks, got '" + tok[0] + "'",
-                  error);
+      return Fail(
+          line_number_,
+          "expected a positive number of blocks, got " + Quote(tok[0]) + "",
+          error);
     }
     std::vector<long> sizes;
+    const int sizes_line = line_number_ + 1;
     while (static_cast<long>(sizes.size()) < nblocks) {
       if (!NextLine(&tok))
         return Fail(
@@ -121,12 +129,34 @@ class Reader {
         if (static_cast<long>(sizes.size()) == nblocks) break;
         long s = 0;
         if (!ParseInt(t, &s) || s == 0 || std::labs(s) > 100000000) {
-          return Fail(line_number_,
-                      "bad block size '" + t + "' (nonzero integer expected)",
-                      error);
+          return Fail(
+              line_number_,
+              "bad block size " + Quote(t) + " (nonzero integer expected)",
+              error);
         }
         sizes.push_back(s);
       }
+    }
+    // Sizes the solver can hold, checked before anything is allocated: a
+    // 15-byte file "0 1 100000000" asks for a dense 1e8 x 1e8 block.
+    long long total = 0;
+    for (size_t k = 0; k < sizes.size(); ++k) {
+      if (sizes[k] > kMaxSdpaPsdBlockSize) {
+        return Fail(sizes_line,
+                    "block " + std::to_string(k + 1) + " of size " +
+                        std::to_string(sizes[k]) +
+                        " exceeds the largest PSD block read (" +
+                        std::to_string(kMaxSdpaPsdBlockSize) + ")",
+                    error);
+      }
+      total += std::labs(sizes[k]);
+    }
+    if (total > kMaxSdpaTotalSize) {
+      return Fail(sizes_line,
+                  "the blocks have " + std::to_string(total) +
+                      " rows in all, more than the " +
+                      std::to_string(kMaxSdpaTotalSize) + " read",
+                  error);
     }
     *problem = Problem();
     problem->set_sense(Sense::kMaximize);
@@ -148,8 +178,8 @@ class Reader {
         double v = 0.0;
         if (!ParseDouble(t, &v)) {
           return Fail(line_number_,
-                      "bad value '" + t +
-                          "' in objective vector c (finite, |v| <= 1e100)",
+                      "bad value " + Quote(t) +
+                          " in objective vector c (finite, |v| <= 1e100)",
                       error);
         }
         problem->AddConstraint(v);
@@ -168,17 +198,20 @@ class Reader {
       long matno, blk, i, j;
       double v;
       if (!ParseInt(tok[0], &matno))
-        return Fail(line_number_, "bad matrix number '" + tok[0] + "'", error);
+        return Fail(line_number_, "bad matrix number " + Quote(tok[0]) + "",
+                    error);
       if (!ParseInt(tok[1], &blk))
-        return Fail(line_number_, "bad block number '" + tok[1] + "'", error);
+        return Fail(line_number_, "bad block number " + Quote(tok[1]) + "",
+                    error);
       if (!ParseInt(tok[2], &i))
-        return Fail(line_number_, "bad row index '" + tok[2] + "'", error);
+        return Fail(line_number_, "bad row index " + Quote(tok[2]) + "", error);
       if (!ParseInt(tok[3], &j))
-        return Fail(line_number_, "bad column index '" + tok[3] + "'", error);
+        return Fail(line_number_, "bad column index " + Quote(tok[3]) + "",
+                    error);
       if (!ParseDouble(tok[4], &v))
         return Fail(line_number_,
-                    "bad, non-finite or out-of-range (|v| > 1e100) value '" +
-                        tok[4] + "'",
+                    "bad, non-finite or out-of-range (|v| > 1e100) value " +
+                        Quote(tok[4]) + "",
                     error);
       if (matno < 0 || matno > m)
         return Fail(line_number_,
@@ -265,6 +298,11 @@ bool ReadSdpaFromString(const std::string& text, const std::string& name,
 
 bool ReadSdpa(const std::string& path, Problem* problem, std::string* error) {
   CHECK(error != nullptr);
+  struct stat info;
+  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) {
+    *error = path + ": is a directory, not a file";
+    return false;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     *error = path + ": cannot open file";

@@ -26,6 +26,16 @@
 namespace ceres_ik {
 namespace sdp {
 
+// Sizes ReadSdpa accepts, checked before the problem is allocated: a PSD
+// block of at most kMaxSdpaPsdBlockSize rows (a dense n x n matrix of 1e5
+// rows is 80 GB; SDPLIB's largest block has 7000) and at most
+// kMaxSdpaTotalSize rows over all blocks.
+constexpr long kMaxSdpaPsdBlockSize = 100000;
+constexpr long long kMaxSdpaTotalSize = 10000000;
+
+// A path that is a directory is an error ("is a directory, not a file").
+// Offending tokens are quoted as at most 80 printable characters.
+//
 // Reads `path`. On failure returns false and sets *error to
 // "PATH:LINE: what is wrong"; *problem is then unspecified.
 bool ReadSdpa(const std::string& path, Problem* problem, std::string* error);

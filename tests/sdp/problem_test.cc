@@ -28,6 +28,22 @@ TEST(Problem, BuildsBlocksAndStoresUpperTriangle) {
   EXPECT_TRUE(p.Validate(&error)) << error;
 }
 
+// Issue 19: Validate allocated a flag for every row of every block (2 GB
+// for two blocks of 1e9 rows) and summed the sizes in an int.
+TEST(Problem, ValidateAllocatesNoRowFlagsAndChecksTheTotalSize) {
+  Problem p;
+  p.AddDiagonalBlock(1500000000);
+  p.AddDiagonalBlock(1500000000);
+  std::string error;
+  EXPECT_FALSE(p.Validate(&error));
+  EXPECT_EQ(error, "the blocks have 3000000000 rows in all (at most 2^31 - 1)");
+  Problem q;
+  q.AddDiagonalBlock(2000000000);
+  q.AddPsdBlock(3);
+  q.AddIdentitySubblock(1, 0, 3);
+  EXPECT_TRUE(q.Validate(&error)) << error;
+}
+
 TEST(Problem, InequalityAddsSlackBlock) {
   Problem p;
   p.AddPsdBlock(2);

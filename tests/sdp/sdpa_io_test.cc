@@ -5,6 +5,7 @@
 #include <string>
 
 #include "gtest/gtest.h"
+#include "tests/temp_file.h"
 
 namespace ceres_ik {
 namespace sdp {
@@ -135,6 +136,52 @@ TEST(ReadSdpa, MissingFile) {
   EXPECT_FALSE(ReadSdpa("/nonexistent/x.dat-s", &p, &error));
   EXPECT_NE(error.find("/nonexistent/x.dat-s: cannot open file"),
             std::string::npos);
+}
+
+// Issue 19: block sizes up to 1e8 were accepted and Problem::Validate
+// allocated a flag per row (a 270-byte file needed > 2 GB; sdp_tool on the
+// 15-byte "0 1 100000000" ran 85 s to 3.5 GB and aborted in Spectra).
+TEST(ReadSdpa, HugeBlockSizesAreRejectedBeforeAllocating) {
+  const std::string path =
+      testing_io::WriteTestFile("huge_block.dat-s", "0\n1\n100000000\n");
+  Problem p;
+  std::string error;
+  EXPECT_FALSE(ReadSdpa(path, &p, &error));
+  EXPECT_EQ(error, path +
+                       ":3: block 1 of size 100000000 exceeds the largest PSD "
+                       "block read (100000)");
+  std::string many = "0\n20\n";
+  for (int k = 0; k < 20; ++k) many += "-100000000 ";
+  EXPECT_FALSE(ReadSdpaFromString(many + "\n", "many", &p, &error));
+  EXPECT_EQ(error,
+            "many:3: the blocks have 2000000000 rows in all, more than the "
+            "10000000 read");
+  // The largest accepted sizes read (and validate) without per-row memory.
+  EXPECT_TRUE(ReadSdpaFromString("0\n2\n100000 -9900000\n", "ok", &p, &error))
+      << error;
+}
+
+// Issue 19: a directory read as an empty file ("line 0: missing m").
+TEST(ReadSdpa, DirectoryIsNotAFile) {
+  Problem p;
+  std::string error;
+  EXPECT_FALSE(ReadSdpa(::testing::TempDir(), &p, &error));
+  EXPECT_NE(error.find("is a directory, not a file"), std::string::npos)
+      << error;
+}
+
+// Issue 19: errors quote at most ~80 bytes of the token, escaped.
+TEST(ReadSdpa, ErrorsQuoteAShortPrintableExcerpt) {
+  Problem p;
+  std::string error;
+  const std::string token = "\x02" + std::string(3000000, '1') + "z";
+  EXPECT_FALSE(ReadSdpaFromString(token + "\n", "long", &p, &error));
+  EXPECT_LT(error.size(), 200u) << error.substr(0, 300);
+  EXPECT_NE(error.find("long:1: expected the number of constraints m, got "
+                       "'\\x02111"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("...' (3000002 bytes)"), std::string::npos) << error;
 }
 
 TEST(ReadSdpa, FileRoundTripOnSdplib) {
