@@ -7,6 +7,7 @@
 #include "ceres_ik/io/skeleton_json.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/temp_file.h"
 #include "tests/test_data.h"
 
 namespace ceres_ik {
@@ -189,6 +190,40 @@ TEST(ObservationsJson, MalformedInputNamesSourceAndPath) {
         << c.text;
     EXPECT_TRUE(frames.empty()) << "frames not cleared for " << c.text;
     EXPECT_EQ(error.rfind(std::string(kSource) + ":", 0), 0u) << error;
+    for (const std::string& part : c.parts) {
+      EXPECT_NE(error.find(part), std::string::npos)
+          << "'" << error << "' lacks '" << part << "'";
+    }
+  }
+}
+
+// Issue 19: unknown keys were ignored (a "unit" typo read metres as
+// millimetres) and "frame": 4294967301 was reported as 5.
+TEST(ObservationsJson, UnknownFieldsAndIntegerOverflowAreErrors) {
+  const Skeleton hand = LoadProjectSkeleton("hand.json");
+  const std::string typo = testing_io::WriteTestFile(
+      "obs_unit_typo.json",
+      "{\"unit\": {\"length\": \"m\"}, \"joints\": [{\"name\": "
+      "\"wrist\", \"position\": [0, 0, 0]}]}");
+  std::vector<ObservationFrame> frames;
+  std::string error;
+  EXPECT_FALSE(LoadObservationsJson(typo, hand, &frames, &error));
+  EXPECT_EQ(error, typo +
+                       ": /: unknown field 'unit' (expected format, version, "
+                       "description, units, frames, joints, comment)");
+  const std::vector<BadCase> cases = {
+      {Frame("[{\"name\": \"wrist\", \"position\": [0, 0, 0], "
+             "\"wieght\": 2}]"),
+       {"/frames/1/joints/0: unknown field 'wieght'"}},
+      {"{\"frames\": [{\"frame\": 1, \"time\": 0.1, \"joints\": []}]}",
+       {"/frames/0: unknown field 'time'"}},
+      {"{\"frames\": [{\"frame\": 4294967301, \"joints\": [{\"name\": "
+       "\"wrist\", \"position\": [0, 0, 0]}]}]}",
+       {"/frames/0/frame: integer out of range"}},
+  };
+  for (const BadCase& c : cases) {
+    EXPECT_FALSE(ParseObservationsJson(c.text, kSource, hand, &frames, &error))
+        << c.text;
     for (const std::string& part : c.parts) {
       EXPECT_NE(error.find(part), std::string::npos)
           << "'" << error << "' lacks '" << part << "'";

@@ -9,6 +9,7 @@
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/synthetic.h"
 #include "gtest/gtest.h"
+#include "tests/temp_file.h"
 #include "tests/test_data.h"
 #include "tests/test_skeletons.h"
 
@@ -288,6 +289,109 @@ TEST(SkeletonJson, NumberOverflowIsRejectedWithItsLine) {
   EXPECT_FALSE(ParseSkeletonJson(text, kSource, &skeleton, &error));
   EXPECT_EQ(error.rfind("test.json:3:", 0), 0u) << error;
   EXPECT_NE(error.find("1e999"), std::string::npos) << error;
+}
+
+std::string WithJoint(const std::string& joint);
+
+// Issue 19: NaN gave "JSON syntax error: [N'"; a 100 MB token was echoed
+// whole (and parsed twice); garbage bytes raw.
+TEST(SkeletonJson, SyntaxErrorsQuoteAShortPrintableExcerpt) {
+  Skeleton skeleton;
+  std::string error;
+  const std::string nan_path = testing_io::WriteTestFile(
+      "nan.json",
+      "{\"joints\": [{\"name\": \"root\"}, {\"name\": \"a\", "
+      "\"parent\": \"root\",\n \"offset\": [NaN, 0, 0]}]}\n");
+  EXPECT_FALSE(LoadSkeletonJson(nan_path, &skeleton, &error));
+  EXPECT_EQ(error.rfind(nan_path + ":2:", 0), 0u) << error;
+  EXPECT_NE(error.find("invalid literal; last read: '\"offset\": [N'"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("NaN and Infinity are not JSON numbers"),
+            std::string::npos)
+      << error;
+  const std::string long_token =
+      "{\"joints\": [1" + std::string(2000000, '9') + "x\x01]}";
+  EXPECT_FALSE(ParseSkeletonJson(long_token, kSource, &skeleton, &error));
+  EXPECT_LT(error.size(), 250u) << error.substr(0, 400);
+  EXPECT_NE(error.find("number overflow parsing '1999"), std::string::npos)
+      << error.substr(0, 400);
+  EXPECT_NE(error.find("...' (2000001 bytes)"), std::string::npos)
+      << error.substr(0, 400);
+  EXPECT_FALSE(
+      ParseSkeletonJson("{\"joints\": \x01\xfe}", kSource, &skeleton, &error));
+  // nlohmann writes the control byte as <U+0001>; nothing raw is left.
+  EXPECT_NE(error.find("<U+0001>"), std::string::npos) << error;
+  for (char c : error) EXPECT_GE(static_cast<unsigned char>(c), 0x20) << error;
+}
+
+// Issue 19: a directory read as an empty file ("unexpected end of input").
+TEST(SkeletonJson, DirectoryIsNotAFile) {
+  Skeleton skeleton;
+  std::string error;
+  const std::string dir = ::testing::TempDir();
+  EXPECT_FALSE(LoadSkeletonJson(dir, &skeleton, &error));
+  EXPECT_NE(error.find("is a directory, not a file"), std::string::npos)
+      << error;
+}
+
+// Issue 19: unknown top-level keys were ignored, so a "unit" typo read
+// metres as millimetres; "version": 4294967297 was accepted as 1.
+TEST(SkeletonJson, UnknownFieldsAndIntegerOverflowAreErrors) {
+  Skeleton skeleton;
+  std::string error;
+  const std::string typo = testing_io::WriteTestFile(
+      "unit_typo.json",
+      "{\"unit\": {\"length\": \"m\"}, \"joints\": [{\"name\": "
+      "\"root\"}]}");
+  EXPECT_FALSE(LoadSkeletonJson(typo, &skeleton, &error));
+  EXPECT_EQ(error, typo +
+                       ": /: unknown field 'unit' (expected format, version, "
+                       "name, description, units, joints, comment)");
+  EXPECT_FALSE(ParseSkeletonJson(
+      "{\"units\": {\"lenght\": \"m\"}, \"joints\": [{\"name\": "
+      "\"root\"}]}",
+      kSource, &skeleton, &error));
+  EXPECT_NE(error.find("/units: unknown field 'lenght'"), std::string::npos)
+      << error;
+  EXPECT_FALSE(ParseSkeletonJson(
+      WithJoint("{\"name\": \"a\", \"parent\": \"root\", \"dofs\": "
+                "[{\"axis\": [1, 0, 0], \"limits\": [0, 1], \"limit\": "
+                "[0, 2]}]}"),
+      kSource, &skeleton, &error));
+  EXPECT_NE(error.find("/joints/1/dofs/0: unknown field 'limit'"),
+            std::string::npos)
+      << error;
+  // (18446744073709551617 does not fit uint64: nlohmann reads a double,
+  // "expected an integer".)
+  for (const char* version : {"4294967297", "-4294967295"}) {
+    EXPECT_FALSE(ParseSkeletonJson(std::string("{\"version\": ") + version +
+                                       ", \"joints\": [{\"name\": "
+                                       "\"root\"}]}",
+                                   kSource, &skeleton, &error))
+        << version;
+    EXPECT_NE(error.find("/version: integer out of range"), std::string::npos)
+        << error;
+  }
+}
+
+// Issue 19: an axis [1e200, 1e200, 0] overflowed its norm and became the
+// zero vector, exit 0.
+TEST(SkeletonJson, HugeAxesAreNormalisedWithoutOverflow) {
+  Skeleton skeleton;
+  std::string error;
+  ASSERT_TRUE(ParseSkeletonJson(
+      WithJoint("{\"name\": \"a\", \"parent\": \"root\", "
+                "\"rest_rotation\": {\"axis\": [0, 0, 1e300], \"angle\": 90}, "
+                "\"dofs\": [{\"axis\": [1e200, 1e200, 0], \"limits\": [0, "
+                "1]}]}"),
+      kSource, &skeleton, &error))
+      << error;
+  const Eigen::Vector3d axis = skeleton.joint(1).dofs[0].axis;
+  EXPECT_NEAR(axis.x(), M_SQRT1_2, kRoundTripTolerance);
+  EXPECT_NEAR(axis.y(), M_SQRT1_2, kRoundTripTolerance);
+  EXPECT_NEAR(skeleton.joint(1).rest_rotation.z(), M_SQRT1_2,
+              kRoundTripTolerance);
 }
 
 // A valid skeleton with `joint` as the second joint.

@@ -3,15 +3,19 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <set>
 
 #include "Eigen/Geometry"
 #include "ceres_ik/io/internal/json_reader.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace {
+
+using sdp::internal::Quote;
 
 constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kMmPerInch = 25.4;
@@ -21,6 +25,53 @@ constexpr double kFullCircleSlack = 1e-9;
 struct Line {
   int number = 0;
   std::vector<std::string> tokens;
+};
+
+// Reads the non-empty lines of `text` one at a time (tokens as
+// SplitLines), so that a reader that needs no look-back holds one line.
+class LineReader {
+ public:
+  explicit LineReader(const std::string& text) : text_(text) {}
+  // The next line with a token; false at the end.
+  bool Next(Line* line) {
+    line->tokens.clear();
+    std::string token;
+    bool comment = false;
+    while (pos_ < text_.size()) {
+      const char c = text_[pos_++];
+      if (c == '\n') {
+        if (!token.empty()) line->tokens.push_back(token);
+        token.clear();
+        const int number = number_++;
+        if (!line->tokens.empty()) {
+          line->number = number;
+          return true;
+        }
+        comment = false;
+        continue;
+      }
+      if (comment) continue;
+      if (c == '#') {
+        if (!token.empty()) line->tokens.push_back(token);
+        token.clear();
+        comment = true;
+      } else if (c == ' ' || c == '\t' || c == '\r' || c == ',' || c == '(' ||
+                 c == ')' || c == '\f' || c == '\v') {
+        if (!token.empty()) line->tokens.push_back(token);
+        token.clear();
+      } else {
+        token.push_back(c);
+      }
+    }
+    if (!token.empty()) line->tokens.push_back(token);
+    line->number = number_;
+    return !line->tokens.empty();
+  }
+
+ private:
+  const std::string& text_;
+  size_t pos_ = 0;
+  int number_ = 1;
 };
 
 // Non-empty lines split into tokens; '#' starts a comment, commas and
@@ -58,6 +109,14 @@ std::vector<Line> SplitLines(const std::string& text) {
   flush_token();
   if (!line.tokens.empty()) lines.push_back(line);
   return lines;
+}
+
+// Shortest round-trip-ish text of a number, e.g. 1e-320 (std::to_string
+// prints 0.000000).
+std::string FormatG(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
+  return buffer;
 }
 
 std::string Lower(std::string s) {
@@ -171,15 +230,15 @@ class AsfParser {
   bool Numbers(const Line& line, size_t first, int n, double* values,
                const std::string& what) {
     if (line.tokens.size() < first + n) {
-      return Fail(line.number,
-                  "'" + what + "' needs " + std::to_string(n) + " numbers");
+      return Fail(line.number, "" + Quote(what) + " needs " +
+                                   std::to_string(n) + " numbers");
     }
     for (int k = 0; k < n; ++k) {
       if (!ParseDouble(line.tokens[first + k], &values[k])) {
-        return Fail(line.number, "'" + what +
-                                     "': expected a finite number, "
-                                     "found '" +
-                                     line.tokens[first + k] + "'");
+        return Fail(line.number, "" + Quote(what) +
+                                     ": expected a finite number, "
+                                     "found " +
+                                     Quote(line.tokens[first + k]));
       }
     }
     return true;
@@ -202,6 +261,9 @@ class AsfParser {
   std::string source_;
   std::string error_;
   double length_multiplier_ = 1.0;
+  int length_line_ = 0;      // Line of ':units length', 0 if none.
+  std::string length_text_;  // Its value as written.
+  int position_line_ = 0;    // Line of the root 'position', 0 if none.
   double rad_per_unit_ = M_PI / 180.0;
   std::vector<AcclaimChannel> root_order_;
   std::string root_axis_order_ = "XYZ";
@@ -222,13 +284,16 @@ bool AsfParser::ParseUnits() {
     const Line& line = lines_[i_++];
     const std::string key = Lower(line.tokens[0]);
     if (line.tokens.size() < 2) {
-      return Fail(line.number, "':units' entry '" + key + "' has no value");
+      return Fail(line.number,
+                  "':units' entry " + Quote(key) + " has no value");
     }
     if (key == "length") {
       double v = 0.0;
       if (!Numbers(line, 1, 1, &v, "length")) return false;
       if (!(v > 0.0)) return Fail(line.number, "':units length' must be > 0");
       length_multiplier_ = v;
+      length_line_ = line.number;
+      length_text_ = line.tokens[1];
     } else if (key == "angle") {
       const std::string unit = Lower(line.tokens[1]);
       if (unit == "deg") {
@@ -236,8 +301,8 @@ bool AsfParser::ParseUnits() {
       } else if (unit == "rad") {
         rad_per_unit_ = 1.0;
       } else {
-        return Fail(line.number, "':units angle' must be deg or rad, found '" +
-                                     line.tokens[1] + "'");
+        return Fail(line.number, "':units angle' must be deg or rad, found " +
+                                     Quote(line.tokens[1]));
       }
     }
     // mass and others do not affect kinematics.
@@ -255,13 +320,13 @@ bool AsfParser::ParseRoot() {
       for (size_t k = 1; k < line.tokens.size(); ++k) {
         AcclaimChannel c;
         if (!ParseChannel(line.tokens[k], &c) || c == AcclaimChannel::kLength) {
-          return Fail(line.number, "root 'order': unknown channel '" +
-                                       line.tokens[k] +
-                                       "' (use TX TY TZ RX RY RZ)");
+          return Fail(line.number, "root 'order': unknown channel " +
+                                       Quote(line.tokens[k]) +
+                                       " (use TX TY TZ RX RY RZ)");
         }
         if (!seen.insert(c).second) {
-          return Fail(line.number, "root 'order': duplicate channel '" +
-                                       line.tokens[k] + "'");
+          return Fail(line.number, "root 'order': duplicate channel " +
+                                       Quote(line.tokens[k]));
         }
         root_order_.push_back(c);
       }
@@ -275,13 +340,15 @@ bool AsfParser::ParseRoot() {
       if (!Numbers(line, 1, 3, root_position_.data(), "position")) {
         return false;
       }
+      position_line_ = line.number;
     } else if (key == "orientation") {
       if (!Numbers(line, 1, 3, root_orientation_.data(), "orientation")) {
         return false;
       }
     } else {
-      return Fail(line.number, "unknown ':root' entry '" + line.tokens[0] +
-                                   "' (expected order, axis, position, "
+      return Fail(line.number, "unknown ':root' entry " +
+                                   Quote(line.tokens[0]) +
+                                   " (expected order, axis, position, "
                                    "orientation)");
     }
   }
@@ -326,8 +393,8 @@ bool AsfParser::ParseBone() {
           !ParseOrder(line.tokens[4], &raw.bone.axis_order)) {
         return Fail(line.number,
                     "'axis' order must be a permutation of XYZ, "
-                    "found '" +
-                        line.tokens[4] + "'");
+                    "found " +
+                        Quote(line.tokens[4]));
       }
     } else if (key == "dof") {
       std::set<AcclaimChannel> seen;
@@ -335,11 +402,11 @@ bool AsfParser::ParseBone() {
       for (size_t k = 1; k < line.tokens.size(); ++k) {
         AcclaimChannel c;
         if (!ParseChannel(line.tokens[k], &c)) {
-          return Fail(line.number, "unknown dof '" + line.tokens[k] +
-                                       "' (use rx ry rz, tx ty tz, l)");
+          return Fail(line.number, "unknown dof " + Quote(line.tokens[k]) +
+                                       " (use rx ry rz, tx ty tz, l)");
         }
         if (!seen.insert(c).second) {
-          return Fail(line.number, "duplicate dof '" + line.tokens[k] + "'");
+          return Fail(line.number, "duplicate dof " + Quote(line.tokens[k]));
         }
         raw.bone.dofs.push_back(c);
       }
@@ -352,8 +419,7 @@ bool AsfParser::ParseBone() {
           if (!ParseLimit(l.tokens[k], &v)) {
             return Fail(l.number,
                         "'limits': expected a number or inf, found "
-                        "'" +
-                            l.tokens[k] + "'");
+                        "" + Quote(l.tokens[k]));
           }
           raw.limits.push_back(v);
         }
@@ -365,8 +431,8 @@ bool AsfParser::ParseBone() {
         ++i_;
       }
     } else {
-      return Fail(line.number, "unknown bone entry '" + line.tokens[0] +
-                                   "' (expected id, name, direction, length, "
+      return Fail(line.number, "unknown bone entry " + Quote(line.tokens[0]) +
+                                   " (expected id, name, direction, length, "
                                    "axis, dof, limits, end)");
     }
   }
@@ -376,21 +442,21 @@ bool AsfParser::ParseBone() {
     return Fail(n, "a bone may not be called 'root'");
   }
   if (!raw.has_direction) {
-    return Fail(n, "bone '" + raw.bone.name + "' has no 'direction'");
+    return Fail(n, "bone " + Quote(raw.bone.name) + " has no 'direction'");
   }
   if (!raw.has_length) {
-    return Fail(n, "bone '" + raw.bone.name + "' has no 'length'");
+    return Fail(n, "bone " + Quote(raw.bone.name) + " has no 'length'");
   }
   if (!raw.limits.empty() && raw.limits.size() != 2 * raw.bone.dofs.size()) {
-    return Fail(
-        raw.limits_line,
-        "bone '" + raw.bone.name + "': " + std::to_string(raw.limits.size()) +
-            " limit values for " + std::to_string(raw.bone.dofs.size()) +
-            " dofs (expected one (lower upper) pair per dof)");
+    return Fail(raw.limits_line,
+                "bone " + Quote(raw.bone.name) + ": " +
+                    std::to_string(raw.limits.size()) + " limit values for " +
+                    std::to_string(raw.bone.dofs.size()) +
+                    " dofs (expected one (lower upper) pair per dof)");
   }
   if (!bone_index_.emplace(raw.bone.name, static_cast<int>(bones_.size()))
            .second) {
-    return Fail(n, "duplicate bone name '" + raw.bone.name + "'");
+    return Fail(n, "duplicate bone name " + Quote(raw.bone.name));
   }
   bones_.push_back(std::move(raw));
   return true;
@@ -411,23 +477,23 @@ bool AsfParser::ParseHierarchy() {
     if (Lower(line.tokens[0]) == "end") break;
     const std::string& parent = line.tokens[0];
     if (parent != "root" && bone_index_.count(parent) == 0) {
-      return Fail(line.number, "':hierarchy': unknown bone '" + parent + "'");
+      return Fail(line.number, "':hierarchy': unknown bone " + Quote(parent));
     }
     for (size_t k = 1; k < line.tokens.size(); ++k) {
       auto it = bone_index_.find(line.tokens[k]);
       if (it == bone_index_.end()) {
         return Fail(line.number,
-                    "':hierarchy': unknown bone '" + line.tokens[k] + "'");
+                    "':hierarchy': unknown bone " + Quote(line.tokens[k]));
       }
       if (parent_line_[it->second] != 0) {
-        return Fail(line.number, "':hierarchy': bone '" + line.tokens[k] +
-                                     "' already has a parent (line " +
+        return Fail(line.number, "':hierarchy': bone " + Quote(line.tokens[k]) +
+                                     " already has a parent (line " +
                                      std::to_string(parent_line_[it->second]) +
                                      ")");
       }
       if (line.tokens[k] == parent) {
-        return Fail(line.number,
-                    "':hierarchy': bone '" + parent + "' is its own parent");
+        return Fail(line.number, "':hierarchy': bone " + Quote(parent) +
+                                     " is its own parent");
       }
       parent_line_[it->second] = line.number;
       bones_[it->second].bone.parent = parent;
@@ -449,8 +515,8 @@ bool AsfParser::Parse(const AsfImportOptions& options, AsfSkeleton* asf,
     const Line& line = lines_[i_];
     const std::string key = Lower(line.tokens[0]);
     if (key[0] != ':') {
-      ok = Fail(line.number, "unexpected '" + line.tokens[0] +
-                                 "' outside a section (':units', ':root', "
+      ok = Fail(line.number, "unexpected " + Quote(line.tokens[0]) +
+                                 " outside a section (':units', ':root', "
                                  "':bonedata', ':hierarchy', ...)");
       break;
     }
@@ -509,7 +575,19 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
                 AcclaimChannel::kTx, AcclaimChannel::kTy, AcclaimChannel::kTz,
                 AcclaimChannel::kRx, AcclaimChannel::kRy, AcclaimChannel::kRz};
   result.root_axis_order = root_axis_order_;
+  // 25.4 / 1e-320 is inf: every length would be, with no line to blame.
+  if (!std::isfinite(result.mm_per_unit) || result.mm_per_unit > kMaxLengthMm) {
+    return Fail(length_line_,
+                "':units length' " + Quote(length_text_) +
+                    " gives 25.4 / length = " + FormatG(result.mm_per_unit) +
+                    " mm per unit, out of range (<= 1e9)");
+  }
   result.root_position_mm = root_position_ * result.mm_per_unit;
+  if (!(result.root_position_mm.cwiseAbs().maxCoeff() <= kMaxLengthMm)) {
+    return Fail(position_line_,
+                "root 'position' is out of range (|coordinate| <= 1e9 mm "
+                "after units)");
+  }
   result.root_orientation_rad = root_orientation_ * rad_per_unit_;
 
   for (size_t b = 0; b < bones_.size(); ++b) {
@@ -528,7 +606,7 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
     for (AcclaimChannel ch : bone.dofs) {
       if (!IsRotation(ch) && !options.ignore_translation_dofs) {
         return Fail(bone.line,
-                    "bone '" + bone.name + "' has the translation dof '" +
+                    "bone " + Quote(bone.name) + " has the translation dof '" +
                         AcclaimChannelToString(ch) +
                         "': the skeleton model has rotational DOF only "
                         "below the root (set "
@@ -571,6 +649,11 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
       parent_c = c[p];
       const AsfBone& parent = bones_[p].bone;
       joint.offset = c[p].transpose() * (parent.direction * parent.length_mm);
+      if (!(joint.offset.cwiseAbs().maxCoeff() <= kMaxLengthMm)) {
+        return Fail(parent.line, "bone " + Quote(parent.name) +
+                                     ": direction * length is out of range "
+                                     "(|coordinate| <= 1e9 mm after units)");
+      }
     }
     joint.rest_rotation = Eigen::Quaterniond(parent_c.transpose() * c[b]);
     joint.rest_rotation.normalize();
@@ -588,9 +671,9 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
         const double lower = limits[2 * k] * rad_per_unit_;
         const double upper = limits[2 * k + 1] * rad_per_unit_;
         if (lower > upper) {
-          return Fail(bones_[b].limits_line, "bone '" + bone.name +
-                                                 "': limits of '" + dof.name +
-                                                 "' have lower > upper");
+          return Fail(bones_[b].limits_line,
+                      "bone " + Quote(bone.name) + ": limits of " +
+                          Quote(dof.name) + " have lower > upper");
         }
         if (std::isfinite(lower) && std::isfinite(upper) &&
             upper - lower <= kTwoPi + kFullCircleSlack) {
@@ -612,6 +695,11 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
       end.name = name;
       end.parent = bone.name;
       end.offset = c[b].transpose() * (bone.direction * bone.length_mm);
+      if (!(end.offset.cwiseAbs().maxCoeff() <= kMaxLengthMm)) {
+        return Fail(bone.line, "bone " + Quote(bone.name) +
+                                   ": direction * length is out of range "
+                                   "(|coordinate| <= 1e9 mm after units)");
+      }
       joints.push_back(end);
     } else {
       push_children(bone.name);
@@ -706,7 +794,7 @@ bool LoadAsf(const std::string& path, const AsfImportOptions& options,
 
 bool ParseAmc(const std::string& text, const std::string& source,
               const AsfSkeleton& asf, AmcMotion* motion, std::string* error) {
-  const std::vector<Line> lines = SplitLines(text);
+  LineReader lines(text);
   auto fail = [&](int line, const std::string& message) {
     *error = source + ":" + std::to_string(line) + ": " + message;
     return false;
@@ -722,19 +810,37 @@ bool ParseAmc(const std::string& text, const std::string& source,
   AmcMotion result;
   // The frame being read: its pose parts and which bones it has seen.
   bool in_frame = false;
+  int frame_line = 0;
+  int frame_values = 0;  // Value lines of the frame being read.
   Pose pose;
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   Eigen::Matrix3d root_rotation = Eigen::Matrix3d::Identity();
   std::vector<bool> seen;
   bool seen_root = false;
+  // Each frame needs at least one value line, so that memory (a Pose per
+  // frame) stays proportional to the input: a file of bare frame numbers
+  // would otherwise make a full pose of every 2 bytes.
   auto finish_frame = [&]() {
-    if (!in_frame) return;
+    if (!in_frame) return true;
+    if (frame_values == 0) {
+      return fail(frame_line, "frame " +
+                                  std::to_string(result.frame_numbers.back()) +
+                                  " has no values (no 'root' or bone line)");
+    }
     pose.world_t_root = asf.root_position_mm + translation;
+    if (!(pose.world_t_root.cwiseAbs().maxCoeff() <= kMaxLengthMm)) {
+      return fail(frame_line,
+                  "frame " + std::to_string(result.frame_numbers.back()) +
+                      ": the root position (ASF position plus AMC "
+                      "translation) is out of range (|coordinate| <= 1e9 mm)");
+    }
     pose.world_R_root = Eigen::Quaterniond(orientation * root_rotation);
     pose.world_R_root.normalize();
     result.poses.push_back(pose);
+    return true;
   };
-  for (const Line& line : lines) {
+  Line line;
+  while (lines.Next(&line)) {
     const std::string& first = line.tokens[0];
     if (first[0] == ':') {
       const std::string key = Lower(first);
@@ -748,8 +854,10 @@ bool ParseAmc(const std::string& text, const std::string& source,
     if (line.tokens.size() == 1 &&
         first.find_first_not_of("0123456789") == std::string::npos &&
         first.size() <= 9) {
-      finish_frame();
+      if (!finish_frame()) return false;
       in_frame = true;
+      frame_line = line.number;
+      frame_values = 0;
       pose = Pose::Zero(skeleton);
       translation.setZero();
       root_rotation.setIdentity();
@@ -758,16 +866,18 @@ bool ParseAmc(const std::string& text, const std::string& source,
       result.frame_numbers.push_back(std::atoi(first.c_str()));
       continue;
     }
+    ++frame_values;
     if (!in_frame) {
-      return fail(line.number, "'" + first + "' before the first frame number");
+      return fail(line.number,
+                  "" + Quote(first) + " before the first frame number");
     }
     std::vector<double> values(line.tokens.size() - 1);
     for (size_t k = 1; k < line.tokens.size(); ++k) {
       if (!ParseDouble(line.tokens[k], &values[k - 1])) {
-        return fail(line.number, "'" + first +
-                                     "': expected a finite number, "
-                                     "found '" +
-                                     line.tokens[k] + "'");
+        return fail(line.number, "" + Quote(first) +
+                                     ": expected a finite number, "
+                                     "found " +
+                                     Quote(line.tokens[k]));
       }
     }
     if (first == "root") {
@@ -795,15 +905,16 @@ bool ParseAmc(const std::string& text, const std::string& source,
     }
     auto it = bone_index.find(first);
     if (it == bone_index.end()) {
-      return fail(line.number, "unknown bone '" + first + "'");
+      return fail(line.number, "unknown bone " + Quote(first));
     }
     const AsfBone& bone = asf.bones[it->second];
     if (seen[it->second]) {
-      return fail(line.number, "second line for bone '" + first + "' in frame");
+      return fail(line.number,
+                  "second line for bone " + Quote(first) + " in frame");
     }
     seen[it->second] = true;
     if (values.size() != bone.dofs.size()) {
-      return fail(line.number, "bone '" + first + "' has " +
+      return fail(line.number, "bone " + Quote(first) + " has " +
                                    std::to_string(bone.dofs.size()) +
                                    " dofs in the ASF, found " +
                                    std::to_string(values.size()) + " values");
@@ -816,7 +927,7 @@ bool ParseAmc(const std::string& text, const std::string& source,
       }
     }
   }
-  finish_frame();
+  if (!finish_frame()) return false;
   *motion = std::move(result);
   return true;
 }

@@ -4,14 +4,18 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "ceres_ik/io/internal/json_reader.h"
 #include "ceres_ik/io/limits_file.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace {
+
+using sdp::internal::Quote;
 
 constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kRadToDeg = 180.0 / M_PI;
@@ -25,7 +29,7 @@ struct Token {
 
 // Whitespace-separated tokens with their line numbers; braces are tokens of
 // their own even when glued to a word.
-std::vector<Token> Tokenize(const std::string& text) {
+std::vector<Token> Tokenize(const std::string& text, int* num_lines) {
   std::vector<Token> tokens;
   int line = 1;
   std::string current;
@@ -49,6 +53,7 @@ std::vector<Token> Tokenize(const std::string& text) {
     }
   }
   flush();
+  *num_lines = line;
   return tokens;
 }
 
@@ -122,7 +127,7 @@ struct BvhNode {
 class Parser {
  public:
   Parser(const std::string& text, std::string source)
-      : tokens_(Tokenize(text)), source_(std::move(source)) {}
+      : tokens_(Tokenize(text, &num_lines_)), source_(std::move(source)) {}
 
   bool Parse(const BvhImportOptions& options, Skeleton* skeleton,
              BvhMotion* motion, std::string* error);
@@ -143,8 +148,8 @@ class Parser {
                   "unexpected end of file, expected '" + word + "'");
     }
     if (tokens_[pos_].text != word) {
-      return Fail(tokens_[pos_].line, "expected '" + word + "', found '" +
-                                          tokens_[pos_].text + "'");
+      return Fail(tokens_[pos_].line, "expected '" + word + "', found " +
+                                          Quote(tokens_[pos_].text));
     }
     ++pos_;
     return true;
@@ -153,8 +158,8 @@ class Parser {
     if (AtEnd()) return Fail(LastLine(), "unexpected end of file in " + what);
     if (!ParseDouble(tokens_[pos_].text, value)) {
       return Fail(tokens_[pos_].line, "expected a finite number in " + what +
-                                          ", found '" + tokens_[pos_].text +
-                                          "'");
+                                          ", found " +
+                                          Quote(tokens_[pos_].text));
     }
     ++pos_;
     return true;
@@ -176,6 +181,7 @@ class Parser {
   bool ParseNodeBody(int node);
   bool ParseMotion(const Skeleton& skeleton, BvhMotion* motion);
 
+  int num_lines_ = 1;  // Before tokens_: Tokenize sets it.
   std::vector<Token> tokens_;
   size_t pos_ = 0;
   std::string source_;
@@ -197,8 +203,9 @@ bool Parser::ParseHierarchy() {
   std::vector<int> open = {0};
   while (!open.empty()) {
     if (AtEnd()) {
-      return Fail(LastLine(), "unexpected end of file inside '" +
-                                  nodes_[open.back()].name + "' (missing '}')");
+      return Fail(LastLine(), "unexpected end of file inside " +
+                                  Quote(nodes_[open.back()].name) +
+                                  " (missing '}')");
     }
     const Token& token = tokens_[pos_++];
     BvhNode& node = nodes_[open.back()];
@@ -227,14 +234,14 @@ bool Parser::ParseHierarchy() {
                       "expected a channel name (Xposition, Yposition, "
                       "Zposition, Xrotation, Yrotation, Zrotation)" +
                           (AtEnd() ? std::string()
-                                   : ", found '" + tokens_[pos_].text + "'"));
+                                   : ", found " + Quote(tokens_[pos_].text)));
         }
         if (!seen.insert(channel.name).second) {
           return Fail(Line(), "duplicate channel '" + channel.name + "'");
         }
         if (open.back() != 0 && channel.kind == ChannelKind::kPosition) {
           return Fail(Line(),
-                      "joint '" + node.name + "' has position channel '" +
+                      "joint " + Quote(node.name) + " has position channel '" +
                           channel.name +
                           "': only the ROOT may translate (the skeleton "
                           "model has rotational DOF only below the root)");
@@ -271,7 +278,7 @@ bool Parser::ParseHierarchy() {
     } else if (token.text == "}") {
       if (!node.has_offset) {
         return Fail(token.line, (node.end_site ? std::string("End Site")
-                                               : "joint '" + node.name + "'") +
+                                               : "joint " + Quote(node.name)) +
                                     " has no OFFSET");
       }
       open.pop_back();
@@ -279,8 +286,8 @@ bool Parser::ParseHierarchy() {
       return Fail(token.line,
                   "a second ROOT (only one skeleton per file is supported)");
     } else {
-      return Fail(token.line, "unexpected '" + token.text +
-                                  "' (expected OFFSET, CHANNELS, JOINT, "
+      return Fail(token.line, "unexpected " + Quote(token.text) +
+                                  " (expected OFFSET, CHANNELS, JOINT, "
                                   "End Site or '}')");
     }
   }
@@ -311,7 +318,7 @@ bool Parser::ParseMotion(const Skeleton& skeleton, BvhMotion* motion) {
     if (!Expect(":")) return false;
   } else {
     return Fail(frames_line,
-                "expected 'Frames:', found '" + tokens_[pos_].text + "'");
+                "expected 'Frames:', found " + Quote(tokens_[pos_].text));
   }
   long long num_frames = 0;
   if (AtEnd() || !ParseNonNegativeInt(tokens_[pos_].text, &num_frames)) {
@@ -358,6 +365,18 @@ bool Parser::ParseMotion(const Skeleton& skeleton, BvhMotion* motion) {
                                  std::to_string(values_left / targets.size()) +
                                  " frames");
   }
+  // Without channels a frame is an empty line: bound the count by the lines
+  // left, so that 'Frames: 30000000' in a 69-byte file allocates nothing.
+  const int frame_time_line = tokens_[pos_ - 1].line;
+  const long long lines_left = num_lines_ - frame_time_line;
+  if (targets.empty() && num_frames > lines_left) {
+    return Fail(frames_line,
+                "'Frames: " + std::to_string(num_frames) +
+                    "' but the hierarchy has no channels and the file has "
+                    "only " +
+                    std::to_string(lines_left) +
+                    " (empty) frame lines after 'Frame Time'");
+  }
   result.poses.reserve(num_frames);
   for (long long f = 0; f < num_frames; ++f) {
     Pose pose = Pose::Zero(skeleton);
@@ -376,13 +395,21 @@ bool Parser::ParseMotion(const Skeleton& skeleton, BvhMotion* motion) {
         pose.angles[target.dof] = std::remainder(value * kDegToRad, 2.0 * M_PI);
       }
     }
+    // A finite but huge OFFSET plus position channel overflows; keep the
+    // range observations have (skeleton.h).
+    if (!(pose.world_t_root.cwiseAbs().maxCoeff() <= kMaxLengthMm)) {
+      return Fail(tokens_[pos_ - 1].line,
+                  "frame " + std::to_string(f) +
+                      ": the root position (ROOT OFFSET plus position "
+                      "channels) is out of range (|coordinate| <= 1e9 mm)");
+    }
     pose.world_R_root = Eigen::Quaterniond(world_R_root).normalized();
     result.poses.push_back(std::move(pose));
   }
   if (!AtEnd()) {
     return Fail(Line(),
                 "more values than 'Frames: " + std::to_string(num_frames) +
-                    "' needs, found '" + tokens_[pos_].text + "'");
+                    "' needs, found " + Quote(tokens_[pos_].text));
   }
   if (motion != nullptr) *motion = std::move(result);
   return true;
@@ -404,18 +431,20 @@ bool Parser::Parse(const BvhImportOptions& options, Skeleton* skeleton,
   for (const BvhNode& node : nodes_) {
     if (node.end_site) continue;
     if (!names.insert(node.name).second) {
-      Fail(node.line, "duplicate joint name '" + node.name + "'");
+      Fail(node.line, "duplicate joint name " + Quote(node.name));
       *error = error_;
       return false;
     }
   }
+  // The next suffix to try per base, so that many End Sites under one joint
+  // stay linear.
+  std::map<std::string, int> next_suffix;
   for (BvhNode& node : nodes_) {
     if (!node.end_site) continue;
     const std::string base = nodes_[node.parent].name + "_end";
     std::string name = base;
-    for (int k = 2; names.count(name) > 0; ++k) {
-      name = base + std::to_string(k);
-    }
+    int& k = next_suffix.emplace(base, 2).first->second;
+    while (names.count(name) > 0) name = base + std::to_string(k++);
     node.name = name;
     names.insert(name);
   }

@@ -1,7 +1,13 @@
 #include "ceres_ik/io/internal/json_reader.h"
 
+#include <sys/stat.h>
+
+#include <climits>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
+
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace io_internal {
@@ -39,6 +45,13 @@ class ErrorPosition : public nlohmann::json_sax<Json> {
 }  // namespace
 
 bool ReadFile(const std::string& path, std::string* text, std::string* error) {
+  // A directory opens as a stream that reads as empty ("unexpected end of
+  // input"); say what it is instead.
+  struct stat info;
+  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) {
+    *error = path + ": is a directory, not a file";
+    return false;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     *error = path + ": cannot open file for reading";
@@ -70,24 +83,64 @@ bool WriteFile(const std::string& path, const std::string& text,
   return true;
 }
 
-bool ParseJson(const std::string& text, const std::string& source, Json* json,
-               std::string* error) {
-  // Without exceptions: parse(..., allow_exceptions=false) yields a
-  // "discarded" value on error, so re-run a SAX pass only to get the position.
-  *json = Json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (!json->is_discarded()) return true;
-  ErrorPosition sax;
-  Json::sax_parse(text, &sax);
-  const size_t byte = sax.byte;
-  std::string what = sax.what;
-  // Drop nlohmann's "[json.exception.x.n] parse error at line l, column c: ".
-  const std::string::size_type colon = what.rfind(": ");
-  if (colon != std::string::npos) {
-    what = what.substr(colon + 2);
+namespace {
+
+// nlohmann's message without "[json.exception.parse_error.101] parse error at
+// line 1, column 3: ", its quoted input ("last read: '...'") cut to a short,
+// printable excerpt, and a hint for the non-JSON literals NaN and Infinity.
+std::string CleanJsonMessage(std::string what) {
+  const std::string::size_type column = what.find(", column ");
+  if (column != std::string::npos) {
+    const std::string::size_type colon = what.find(": ", column);
+    if (colon != std::string::npos) what = what.substr(colon + 2);
   } else if (what.rfind("[json.exception.", 0) == 0 &&
              what.find("] ") != std::string::npos) {
     what = what.substr(what.find("] ") + 2);
   }
+  // nlohmann quotes the input it choked on ("last read: '...'", "number
+  // overflow parsing '...'"), up to the whole token: keep an excerpt.
+  const std::string::size_type open = what.find('\'');
+  if (open != std::string::npos) {
+    std::string::size_type close = what.find("'; expected", open + 1);
+    if (close == std::string::npos) close = what.rfind('\'');
+    if (close > open) {
+      const std::string token = what.substr(open + 1, close - open - 1);
+      std::string hint;
+      const std::string::size_type last = token.find_last_of("[{,: \t\r\n");
+      const size_t start = last == std::string::npos ? 0 : last + 1;
+      if (start < token.size() &&
+          std::string("NnIi").find(token[start]) != std::string::npos) {
+        hint = " (NaN and Infinity are not JSON numbers)";
+      }
+      what = what.substr(0, open) + sdp::internal::Quote(token) +
+             what.substr(close + 1) + hint;
+    }
+  }
+  return what;
+}
+
+}  // namespace
+
+bool ParseJson(const std::string& text, const std::string& source, Json* json,
+               std::string* error) {
+  // One parse: a syntax error's exception carries its byte offset. A number
+  // too large for a double (e.g. 1e999, out_of_range.406) does not, so only
+  // then a SAX pass finds the position.
+  size_t byte = 0;
+  std::string what;
+  try {
+    *json = Json::parse(text);
+    return true;
+  } catch (const Json::parse_error& e) {
+    byte = e.byte;
+    what = e.what();
+  } catch (const Json::exception& e) {
+    ErrorPosition sax;
+    Json::sax_parse(text, &sax);
+    byte = sax.byte;
+    what = sax.what.empty() ? e.what() : sax.what;
+  }
+  what = CleanJsonMessage(what);
   int line = 1, column = 1;
   for (size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
     if (text[i] == '\n') {
@@ -104,7 +157,10 @@ bool ParseJson(const std::string& text, const std::string& source, Json* json,
 
 bool JsonReader::Fail(const std::string& path, const std::string& message) {
   if (error_.empty()) {
-    error_ = source_ + ": " + (path.empty() ? "/" : path) + ": " + message;
+    // The path holds the input's keys: print at most an excerpt.
+    error_ = source_ + ": " +
+             (path.empty() ? "/" : sdp::internal::Escape(path)) + ": " +
+             message;
   }
   return false;
 }
@@ -132,6 +188,22 @@ bool JsonReader::CheckFormatAndVersion(const Json& root,
                                   " (this library reads version " +
                                   std::to_string(version) + ")");
     }
+  }
+  return true;
+}
+
+bool JsonReader::CheckKnownFields(const Json& object, const std::string& path,
+                                  std::initializer_list<const char*> known) {
+  for (auto it = object.begin(); it != object.end(); ++it) {
+    bool ok = false;
+    for (const char* key : known) ok = ok || it.key() == key;
+    if (ok) continue;
+    std::string expected;
+    for (const char* key : known) {
+      expected += (expected.empty() ? "" : ", ") + std::string(key);
+    }
+    return Fail(path, "unknown field " + sdp::internal::Quote(it.key()) +
+                          " (expected " + expected + ")");
   }
   return true;
 }
@@ -175,6 +247,15 @@ bool JsonReader::GetInt(const Json& object, const std::string& path,
   if (!it->is_number_integer()) {
     return Fail(path + "/" + key, "expected an integer");
   }
+  const bool in_range =
+      it->is_number_unsigned()
+          ? it->get<std::uint64_t>() <= static_cast<std::uint64_t>(INT_MAX)
+          : it->get<std::int64_t>() >= INT_MIN &&
+                it->get<std::int64_t>() <= INT_MAX;
+  if (!in_range) {
+    return Fail(path + "/" + key,
+                "integer out of range [-2147483648, 2147483647]");
+  }
   *value = it->get<int>();
   return true;
 }
@@ -199,6 +280,9 @@ bool ReadUnits(const Json& root, JsonReader* reader, double* mm_per_unit,
   auto it = root.find("units");
   if (it == root.end()) return true;
   if (!reader->RequireObject(*it, "/units")) return false;
+  if (!reader->CheckKnownFields(*it, "/units", {"length", "angle"})) {
+    return false;
+  }
   auto length = it->find("length");
   if (length != it->end()) {
     if (!length->is_string()) {

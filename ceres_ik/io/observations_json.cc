@@ -1,6 +1,7 @@
 #include "ceres_ik/io/observations_json.h"
 
 #include "ceres_ik/io/internal/json_reader.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace {
@@ -23,14 +24,18 @@ bool ReadFrame(const Json& joints, const std::string& path,
     const std::string item = path + "/" + std::to_string(i);
     const Json& value = joints[i];
     if (!reader->RequireObject(value, item)) return false;
+    if (!reader->CheckKnownFields(value, item,
+                                  {"name", "position", "weight", "comment"})) {
+      return false;
+    }
     std::string name;
     if (!reader->GetString(value, item, "name", &name)) return false;
     JointObservation o;
     o.joint = skeleton.FindJoint(name);
     if (o.joint < 0) {
-      return reader->Fail(item + "/name", "unknown joint '" + name +
-                                              "' (not in skeleton '" +
-                                              skeleton.name() + "')");
+      return reader->Fail(item + "/name",
+                          "unknown joint " + sdp::internal::Quote(name) +
+                              " (not in skeleton '" + skeleton.name() + "')");
     }
     if (seen_at[o.joint] >= 0) {
       return reader->Fail(item + "/name",
@@ -79,6 +84,11 @@ bool ParseObservationsJson(const std::string& text, const std::string& source,
     return false;
   };
   if (!reader.RequireObject(root, "")) return fail();
+  if (!reader.CheckKnownFields(root, "",
+                               {"format", "version", "description", "units",
+                                "frames", "joints", "comment"})) {
+    return fail();
+  }
   if (!reader.CheckFormatAndVersion(root, kFormat, kVersion)) return fail();
   double mm_per_unit = 1.0, rad_per_unit = 1.0;
   if (!io_internal::ReadUnits(root, &reader, &mm_per_unit, &rad_per_unit)) {
@@ -110,6 +120,10 @@ bool ParseObservationsJson(const std::string& text, const std::string& source,
   for (size_t f = 0; f < list.size(); ++f) {
     const std::string path = "/frames/" + std::to_string(f);
     if (!reader.RequireObject(list[f], path)) return fail();
+    if (!reader.CheckKnownFields(list[f], path,
+                                 {"frame", "joints", "comment"})) {
+      return fail();
+    }
     ObservationFrame frame;
     frame.frame = static_cast<int>(f);
     if (list[f].contains("frame") &&

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "ceres_ik/internal/safe_normalize.h"
 #include "ceres_ik/io/internal/json_reader.h"
 
 namespace ceres_ik {
@@ -28,10 +29,11 @@ bool ReadRestRotation(const Json& value, const std::string& path,
     double angle = 0.0;
     if (!reader->AsVector3(value["axis"], path + "/axis", &axis)) return false;
     if (!reader->GetNumber(value, path, "angle", &angle)) return false;
-    if (axis.norm() == 0.0) {
+    // Overflow-safe: [1e200, 1e200, 0] is a direction, not zero.
+    if (!internal::SafeNormalize(&axis)) {
       return reader->Fail(path + "/axis", "axis is the zero vector");
     }
-    *rotation = Eigen::AngleAxisd(angle * rad_per_unit, axis.normalized());
+    *rotation = Eigen::AngleAxisd(angle * rad_per_unit, axis);
     return true;
   }
   if (value.contains("rpy")) {
@@ -51,10 +53,9 @@ bool ReadRestRotation(const Json& value, const std::string& path,
       return false;
     }
     *rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-    if (rotation->norm() == 0.0) {
+    if (!internal::SafeNormalize(&rotation->coeffs())) {
       return reader->Fail(path + "/quaternion_wxyz", "zero quaternion");
     }
-    rotation->normalize();
     return true;
   }
   return reader->Fail(path,
@@ -65,6 +66,10 @@ bool ReadRestRotation(const Json& value, const std::string& path,
 bool ReadDof(const Json& value, const std::string& path, double rad_per_unit,
              JsonReader* reader, DofSpec* dof) {
   if (!reader->RequireObject(value, path)) return false;
+  if (!reader->CheckKnownFields(value, path,
+                                {"name", "axis", "limits", "comment"})) {
+    return false;
+  }
   if (value.contains("name")) {
     if (!reader->GetString(value, path, "name", &dof->name)) return false;
   }
@@ -73,7 +78,7 @@ bool ReadDof(const Json& value, const std::string& path, double rad_per_unit,
   if (!reader->AsVector3(value["axis"], path + "/axis", &dof->axis)) {
     return false;
   }
-  if (dof->axis.norm() == 0.0) {
+  if (internal::IsZeroVector(dof->axis)) {
     return reader->Fail(path + "/axis", "axis is the zero vector");
   }
   if (!value.contains("limits")) {
@@ -94,12 +99,10 @@ bool ReadDof(const Json& value, const std::string& path, double rad_per_unit,
 bool ReadJoint(const Json& value, const std::string& path, double mm_per_unit,
                double rad_per_unit, JsonReader* reader, JointSpec* joint) {
   if (!reader->RequireObject(value, path)) return false;
-  static const char* const kKnown[] = {"name",          "parent", "offset",
-                                       "rest_rotation", "dofs",   "comment"};
-  for (auto it = value.begin(); it != value.end(); ++it) {
-    bool known = false;
-    for (const char* key : kKnown) known = known || it.key() == key;
-    if (!known) return reader->Fail(path, "unknown field '" + it.key() + "'");
+  if (!reader->CheckKnownFields(
+          value, path,
+          {"name", "parent", "offset", "rest_rotation", "dofs", "comment"})) {
+    return false;
   }
   if (!reader->GetString(value, path, "name", &joint->name)) return false;
   if (joint->name.empty()) return reader->Fail(path + "/name", "empty name");
@@ -158,6 +161,11 @@ bool ParseSkeletonJson(const std::string& text, const std::string& source,
     return false;
   };
   if (!reader.RequireObject(root, "")) return fail();
+  if (!reader.CheckKnownFields(root, "",
+                               {"format", "version", "name", "description",
+                                "units", "joints", "comment"})) {
+    return fail();
+  }
   if (!reader.CheckFormatAndVersion(root, kFormat, kVersion)) return fail();
   std::string name;
   if (root.contains("name") && !reader.GetString(root, "", "name", &name)) {

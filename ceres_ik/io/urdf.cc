@@ -5,13 +5,16 @@
 #ifdef CERES_IK_HAVE_URDFDOM
 
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <map>
 #include <mutex>
 #include <set>
 
 #include "Eigen/Geometry"
+#include "ceres_ik/internal/safe_normalize.h"
 #include "console_bridge/console.h"
+#include "sdp/internal/quote.h"
 #include "tinyxml.h"
 #include "urdf_parser/urdf_parser.h"
 
@@ -22,6 +25,73 @@ constexpr double kMmPerM = 1000.0;
 constexpr double kTwoPi = 2.0 * M_PI;
 // Ranges up to 360 degrees plus the round-off of a value written in radians.
 constexpr double kFullCircleSlack = 1e-9;
+
+using sdp::internal::Quote;
+
+// Deepest element nesting accepted. TinyXML (ours and urdfdom's) parses
+// recursively: 40,000 levels overflow the stack and 20,000 take 12 s. A
+// URDF nests 5 deep (robot, link, visual, geometry, mesh).
+constexpr int kMaxXmlDepth = 256;
+
+// Finds the first element nested deeper than kMaxXmlDepth without building a
+// tree (one linear scan of tags, comments, CDATA, declarations and
+// processing instructions; quoted attribute values may hold '>'). Returns
+// its line, or 0 if there is none.
+int FindTooDeepElement(const std::string& xml) {
+  int depth = 0;
+  int line = 1;
+  const size_t n = xml.size();
+  // Advances i past `end`, counting lines; false if `end` never comes.
+  auto skip_past = [&](size_t* i, const char* end) {
+    const size_t at = xml.find(end, *i);
+    const size_t stop = at == std::string::npos ? n : at + std::strlen(end);
+    for (size_t k = *i; k < stop; ++k) line += xml[k] == '\n';
+    *i = stop;
+  };
+  size_t i = 0;
+  while (i < n) {
+    const char c = xml[i];
+    if (c != '<') {
+      line += c == '\n';
+      ++i;
+      continue;
+    }
+    if (xml.compare(i, 4, "<!--") == 0) {
+      skip_past(&i, "-->");
+    } else if (xml.compare(i, 9, "<![CDATA[") == 0) {
+      skip_past(&i, "]]>");
+    } else if (xml.compare(i, 2, "<?") == 0) {
+      skip_past(&i, "?>");
+    } else if (xml.compare(i, 2, "<!") == 0) {
+      skip_past(&i, ">");
+    } else if (xml.compare(i, 2, "</") == 0) {
+      skip_past(&i, ">");
+      if (depth > 0) --depth;
+    } else {
+      // A start tag: up to the '>' outside quotes.
+      const int tag_line = line;
+      char quote = 0;
+      char previous = 0;
+      ++i;
+      while (i < n && (quote != 0 || xml[i] != '>')) {
+        if (quote == 0 && (xml[i] == '"' || xml[i] == '\'')) {
+          quote = xml[i];
+        } else if (quote != 0 && xml[i] == quote) {
+          quote = 0;
+        }
+        line += xml[i] == '\n';
+        if (xml[i] != ' ' && xml[i] != '\t' && xml[i] != '\r' &&
+            xml[i] != '\n') {
+          previous = xml[i];
+        }
+        ++i;
+      }
+      if (i < n) ++i;  // The '>'.
+      if (previous != '/' && ++depth > kMaxXmlDepth) return tag_line;
+    }
+  }
+  return 0;
+}
 
 // Collects urdfdom's messages while it parses, instead of printing them.
 class CollectingHandler : public console_bridge::OutputHandler {
@@ -82,6 +152,12 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
                std::vector<std::string>* warnings, std::string* error) {
   // 1. XML syntax, with a position, and the lines of the elements.
   ElementLines lines;
+  if (const int deep = FindTooDeepElement(xml); deep > 0) {
+    *error = source + ":" + std::to_string(deep) +
+             ": XML error: elements nested deeper than " +
+             std::to_string(kMaxXmlDepth) + " levels";
+    return false;
+  }
   {
     TiXmlDocument document;
     document.Parse(xml.c_str());
@@ -102,6 +178,23 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
       if (name == nullptr) continue;
       if (e->ValueStr() == "joint") lines.joints[name] = e->Row();
       if (e->ValueStr() == "link") lines.links[name] = e->Row();
+      // urdfdom takes such a joint into a cycle (and leaks it); its message
+      // does not name the joint.
+      if (e->ValueStr() == "joint") {
+        const TiXmlElement* parent = e->FirstChildElement("parent");
+        const TiXmlElement* child = e->FirstChildElement("child");
+        const char* parent_link =
+            parent == nullptr ? nullptr : parent->Attribute("link");
+        const char* child_link =
+            child == nullptr ? nullptr : child->Attribute("link");
+        if (parent_link != nullptr && child_link != nullptr &&
+            std::string(parent_link) == child_link) {
+          *error = source + ":" + std::to_string(e->Row()) + ": joint " +
+                   Quote(name) + ": parent and child are the same link " +
+                   Quote(parent_link);
+          return false;
+        }
+      }
     }
   }
 
@@ -160,8 +253,8 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
           Where(source, line_it == lines.joints.end() ? 0 : line_it->second);
       const urdf::LinkConstSharedPtr child = model->getLink(j->child_link_name);
       if (child == nullptr || !visited.insert(child->name).second) {
-        *error = where + ": joint '" + j->name + "': bad child link '" +
-                 j->child_link_name + "'";
+        *error = where + ": joint " + Quote(j->name) + ": bad child link " +
+                 Quote(j->child_link_name) + "";
         return false;
       }
       const urdf::Pose& origin = j->parent_to_joint_origin_transform;
@@ -177,27 +270,29 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
       const Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
       if (!spec.offset.allFinite() ||
           !spec.rest_rotation.coeffs().allFinite() || !axis.allFinite()) {
-        *error = where + ": joint '" + j->name + "': non-finite origin or axis";
+        *error =
+            where + ": joint " + Quote(j->name) + ": non-finite origin or axis";
         return false;
       }
-      if (spec.rest_rotation.norm() == 0.0) {
-        *error = where + ": joint '" + j->name + "': zero origin rotation";
+      if (!internal::SafeNormalize(&spec.rest_rotation.coeffs())) {
+        *error = where + ": joint " + Quote(j->name) + ": zero origin rotation";
         return false;
       }
-      spec.rest_rotation.normalize();
       const bool is_mimic = j->mimic != nullptr;
       const int type = j->type;
       const bool rotational =
           type == urdf::Joint::REVOLUTE || type == urdf::Joint::CONTINUOUS;
+      Eigen::Vector3d unit_axis = axis;
       if (rotational || type == urdf::Joint::PRISMATIC) {
-        if (axis.norm() == 0.0) {
-          *error = where + ": joint '" + j->name + "': zero axis";
+        if (!internal::SafeNormalize(&unit_axis)) {
+          *error = where + ": joint " + Quote(j->name) + ": zero axis";
           return false;
         }
       }
       if (is_mimic || !(rotational || type == urdf::Joint::FIXED)) {
         const std::string what = std::string(is_mimic ? "mimic " : "") +
-                                 TypeName(type) + " joint '" + j->name + "'";
+                                 TypeName(type) + " joint " + Quote(j->name) +
+                                 "";
         if (!options.skip_unsupported_joints) {
           *error = where + ": " + what +
                    " is not supported: the skeleton model has rotational, "
@@ -215,10 +310,9 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
         if (rotational && value != 0.0) {
           spec.rest_rotation =
               spec.rest_rotation *
-              Eigen::Quaterniond(Eigen::AngleAxisd(value, axis.normalized()));
+              Eigen::Quaterniond(Eigen::AngleAxisd(value, unit_axis));
         } else if (type == urdf::Joint::PRISMATIC && value != 0.0) {
-          spec.offset +=
-              spec.rest_rotation * (axis.normalized() * value * kMmPerM);
+          spec.offset += spec.rest_rotation * (unit_axis * value * kMmPerM);
         }
         notes.push_back(where + ": " + what + " imported as fixed at " +
                         std::to_string(value));
@@ -230,20 +324,20 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
         dof.upper = M_PI;
         if (type == urdf::Joint::REVOLUTE) {
           if (j->limits == nullptr) {
-            *error =
-                where + ": revolute joint '" + j->name + "' has no <limit>";
+            *error = where + ": revolute joint " + Quote(j->name) +
+                     " has no <limit>";
             return false;
           }
           const double lower = j->limits->lower;
           const double upper = j->limits->upper;
           if (!std::isfinite(lower) || !std::isfinite(upper) || lower > upper) {
-            *error = where + ": revolute joint '" + j->name +
-                     "': limits must be finite with lower <= upper";
+            *error = where + ": revolute joint " + Quote(j->name) +
+                     ": limits must be finite with lower <= upper";
             return false;
           }
           if (upper - lower > kTwoPi + kFullCircleSlack) {
-            notes.push_back(where + ": revolute joint '" + j->name +
-                            "': range wider than 360 degrees, imported as "
+            notes.push_back(where + ": revolute joint " + Quote(j->name) +
+                            ": range wider than 360 degrees, imported as "
                             "[-pi, pi]");
           } else {
             dof.lower = lower;

@@ -11,6 +11,7 @@
 #include "ceres_ik/io/limits_file.h"
 #include "fuzz_util.h"
 #include "gtest/gtest.h"
+#include "tests/temp_file.h"
 
 namespace ceres_ik {
 namespace {
@@ -224,6 +225,86 @@ TEST(AsfAmc, RejectsMalformedInputWithFileAndLine) {
   }
   EXPECT_FALSE(LoadAsf("/nonexistent.asf", AsfImportOptions(), &asf, &error));
   EXPECT_NE(error.find("/nonexistent.asf"), std::string::npos);
+}
+
+// Issue 19: ASF `position 1e308` overflowed to inf and ik_tool --motion
+// aborted on Check failed: pose.IsValidFor(skeleton).
+TEST(AsfAmc, HugeRootPositionIsAnErrorWithItsLine) {
+  std::string text = kSmallAsf;
+  text.replace(text.find("position 0 0 0"), 14, "position 1e308 0 0");
+  const std::string path = testing_io::WriteTestFile("huge_root.asf", text);
+  AsfSkeleton asf;
+  std::string error;
+  EXPECT_FALSE(LoadAsf(path, AsfImportOptions(), &asf, &error));
+  EXPECT_NE(error.find(path + ":13: root 'position' is out of range"),
+            std::string::npos)
+      << error;
+  // And the AMC translation that overflows the sum.
+  ASSERT_TRUE(
+      ParseAsf(kSmallAsf, "small.asf", AsfImportOptions(), &asf, &error));
+  const std::string amc = testing_io::WriteTestFile(
+      "huge_root.amc", "1\nroot 1e308 0 0 0 0 0\nupper 0 0 0\nlower 0\n");
+  AmcMotion motion;
+  EXPECT_FALSE(LoadAmc(amc, asf, &motion, &error));
+  EXPECT_NE(error.find(amc + ":1: frame 1: the root position"),
+            std::string::npos)
+      << error;
+}
+
+// Issue 19: `:units length 1e-320` gave "field 'offset' is not finite" with
+// no line, although every number in the file is finite.
+TEST(AsfAmc, TinyUnitsLengthNamesItsLine) {
+  std::string text = kSmallAsf;
+  text.replace(text.find("length 1.0"), 10, "length 1e-320");
+  const std::string path = testing_io::WriteTestFile("tiny_units.asf", text);
+  AsfSkeleton asf;
+  std::string error;
+  EXPECT_FALSE(LoadAsf(path, AsfImportOptions(), &asf, &error));
+  EXPECT_NE(error.find(path + ":6: ':units length' '1e-320'"),
+            std::string::npos)
+      << error;
+  // A long bone that overflows only after the units names the bone.
+  text = kSmallAsf;
+  text.replace(text.find("length 2"), 8, "length 1e300");
+  EXPECT_FALSE(ParseAsf(text, "t.asf", AsfImportOptions(), &asf, &error));
+  EXPECT_NE(error.find("t.asf:16: bone 'upper': direction * length is out of "
+                       "range"),
+            std::string::npos)
+      << error;
+}
+
+// Issue 19: 2 MB of bare frame numbers made 1.1 GB of poses (one full pose
+// per 2 bytes). A frame needs a value line.
+TEST(AsfAmc, FrameWithoutValuesIsAnError) {
+  AsfSkeleton asf;
+  std::string error;
+  ASSERT_TRUE(
+      ParseAsf(kSmallAsf, "small.asf", AsfImportOptions(), &asf, &error));
+  std::string bare;
+  for (int f = 1; f <= 1000; ++f) bare += std::to_string(f) + "\n";
+  const std::string path = testing_io::WriteTestFile("bare_frames.amc", bare);
+  AmcMotion motion;
+  EXPECT_FALSE(LoadAmc(path, asf, &motion, &error));
+  EXPECT_NE(error.find(path + ":1: frame 1 has no values"), std::string::npos)
+      << error;
+  EXPECT_FALSE(ParseAmc("1\nlower 5\n2\n", "t.amc", asf, &motion, &error));
+  EXPECT_NE(error.find("t.amc:3: frame 2 has no values"), std::string::npos)
+      << error;
+}
+
+// Issue 19: errors quote at most ~80 bytes of the token, escaped.
+TEST(AsfAmc, ErrorsQuoteAShortPrintableExcerpt) {
+  AsfSkeleton asf;
+  std::string error;
+  ASSERT_TRUE(
+      ParseAsf(kSmallAsf, "small.asf", AsfImportOptions(), &asf, &error));
+  const std::string token = "\x7f" + std::string(500000, 'b');
+  AmcMotion motion;
+  EXPECT_FALSE(ParseAmc("1\n" + token + " 1\n", "t.amc", asf, &motion, &error));
+  EXPECT_LT(error.size(), 200u) << error.substr(0, 300);
+  EXPECT_NE(error.find("t.amc:2: unknown bone '\\x7fbbb"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("...' (500001 bytes)"), std::string::npos) << error;
 }
 
 TEST(AsfAmc, FuzzedInputNeverCrashes) {

@@ -11,6 +11,7 @@
 #include "ceres_ik/synthetic.h"
 #include "fuzz_util.h"
 #include "gtest/gtest.h"
+#include "tests/temp_file.h"
 #include "tests/test_data.h"
 #include "tests/test_skeletons.h"
 
@@ -310,6 +311,68 @@ TEST(BvhImport, ErrorsNameFileAndLine) {
   EXPECT_TRUE(
       ParseBvh(valid, "t.bvh", BvhImportOptions(), &skeleton, nullptr, &error))
       << error;
+}
+
+// Issue 19: a 69-byte file without channels and 'Frames: 30000000' reserved
+// 30 M poses (length_error / bad_alloc, 2.8 GB first).
+TEST(BvhImport, NoChannelsAndHugeFrameCountIsAnError) {
+  for (const char* frames : {"30000000", "999999999999999999"}) {
+    const std::string path = testing_io::WriteTestFile(
+        "no_channels.bvh",
+        std::string("HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n}\nMOTION\n"
+                    "Frames: ") +
+            frames + "\nFrame Time: 0.1\n");
+    Skeleton skeleton;
+    BvhMotion motion;
+    std::string error;
+    EXPECT_FALSE(LoadBvh(path, BvhImportOptions(), &skeleton, &motion, &error));
+    EXPECT_NE(error.find(path + ":7: 'Frames: "), std::string::npos) << error;
+    EXPECT_NE(error.find("has no channels"), std::string::npos) << error;
+    // --skeleton=x.bvh reads the hierarchy and the motion too.
+    EXPECT_FALSE(LoadBvh(path, BvhImportOptions(), &skeleton, nullptr, &error));
+  }
+  // Frames without values, one empty line each, still read.
+  Skeleton skeleton;
+  BvhMotion motion;
+  std::string error;
+  ASSERT_TRUE(
+      ParseBvh("HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n}\nMOTION\nFrames: 2\n"
+               "Frame Time: 0.1\n\n\n",
+               "t.bvh", BvhImportOptions(), &skeleton, &motion, &error))
+      << error;
+  EXPECT_EQ(motion.poses.size(), 2u);
+}
+
+// Issue 19: OFFSET 1e308 plus Xposition 1e308 overflowed to inf and
+// ik_tool --motion aborted on Check failed: pose.IsValidFor(skeleton).
+TEST(BvhImport, HugeRootPositionIsAnErrorWithItsLine) {
+  const std::string path = testing_io::WriteTestFile(
+      "huge_root.bvh",
+      "HIERARCHY\nROOT r\n{\n OFFSET 1e308 0 0\n CHANNELS 3 Xposition "
+      "Yposition Zposition\n JOINT a\n {\n  OFFSET 1 0 0\n  CHANNELS 1 "
+      "Xrotation\n  End Site\n  {\n   OFFSET 1 0 0\n  }\n }\n}\nMOTION\n"
+      "Frames: 2\nFrame Time: 0.1\n0 0 0 0\n1e308 0 0 0\n");
+  Skeleton skeleton;
+  BvhMotion motion;
+  std::string error;
+  EXPECT_FALSE(LoadBvh(path, BvhImportOptions(), &skeleton, &motion, &error));
+  EXPECT_NE(error.find(path + ":19: frame 0: the root position"),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("out of range"), std::string::npos) << error;
+}
+
+// Issue 19: a 1 MB token was echoed whole, garbage bytes raw.
+TEST(BvhImport, ErrorsQuoteAShortPrintableExcerpt) {
+  const std::string token = "\x01\xff" + std::string(1000000, '7') + "x";
+  const std::string path = testing_io::WriteTestFile(
+      "long_token.bvh", "HIERARCHY\nROOT r\n{\n OFFSET 0 0 " + token + "\n}\n");
+  Skeleton skeleton;
+  std::string error;
+  EXPECT_FALSE(LoadBvh(path, BvhImportOptions(), &skeleton, nullptr, &error));
+  EXPECT_LT(error.size(), path.size() + 200) << error.substr(0, 300);
+  EXPECT_NE(error.find("found '\\x01\\xff777"), std::string::npos) << error;
+  EXPECT_NE(error.find("...' (1000003 bytes)"), std::string::npos) << error;
 }
 
 TEST(BvhImport, LimitsFileOverridesTheFullCircle) {

@@ -14,6 +14,7 @@
 #include "ceres_ik/synthetic.h"
 #include "fuzz_util.h"
 #include "gtest/gtest.h"
+#include "tests/temp_file.h"
 
 #ifdef CERES_IK_TEST_HAVE_URDFDOM
 #include "urdf_parser/urdf_parser.h"
@@ -187,6 +188,71 @@ TEST(Urdf, MalformedInputNamesFileAndLine) {
   EXPECT_FALSE(
       LoadUrdf("/nonexistent.urdf", UrdfImportOptions(), &s, nullptr, &error));
   EXPECT_NE(error.find("/nonexistent.urdf"), std::string::npos);
+}
+
+// Issue 19: 40,000 nested elements (280 KB) overflowed the stack in
+// TinyXML's recursive parser; 20,000 took 12.5 s. The depth is checked
+// before TinyXML parses.
+TEST(Urdf, DeepNestingIsRejectedBeforeParsing) {
+  SKIP_WITHOUT_URDFDOM();
+  std::string xml = "<robot name='r'>\n<link name='a'/>\n";
+  constexpr int kDepth = 40000;
+  for (int k = 0; k < kDepth; ++k) xml += "<x>";
+  for (int k = 0; k < kDepth; ++k) xml += "</x>";
+  xml += "\n</robot>\n";
+  const std::string path = testing_io::WriteTestFile("deep.urdf", xml);
+  Skeleton s;
+  std::string error;
+  EXPECT_FALSE(LoadUrdf(path, UrdfImportOptions(), &s, nullptr, &error));
+  EXPECT_NE(error.find(path + ":3: XML error: elements nested deeper than"),
+            std::string::npos)
+      << error;
+  // Comments, CDATA, quoted '>' and self-closing tags do not nest.
+  std::string flat = "<robot name='r'><!-- <a><b><c> -->";
+  for (int k = 0; k < 1000; ++k) {
+    flat += "<link name='l" + std::to_string(k) + "'><![CDATA[<<<]]></link>";
+  }
+  flat += "<link name='z' a='>>' /></robot>";
+  EXPECT_FALSE(ParseUrdf(flat, "flat.urdf", UrdfImportOptions(), &s, nullptr,
+                         &error));  // Not a tree, but not too deep.
+  EXPECT_EQ(error.find("nested deeper"), std::string::npos) << error;
+}
+
+// Issue 19: a joint whose parent and child are the same link leaked inside
+// urdfdom, and the message did not name the joint.
+TEST(Urdf, SameParentAndChildNamesTheJoint) {
+  SKIP_WITHOUT_URDFDOM();
+  const std::string path = testing_io::WriteTestFile(
+      "self_joint.urdf",
+      "<robot name='r'>\n  <link name='a'/>\n  <joint name='loop' "
+      "type='fixed'>\n    <parent link='a'/>\n    <child link='a'/>\n"
+      "  </joint>\n</robot>\n");
+  Skeleton s;
+  std::string error;
+  EXPECT_FALSE(LoadUrdf(path, UrdfImportOptions(), &s, nullptr, &error));
+  EXPECT_EQ(error, path +
+                       ":3: joint 'loop': parent and child are the same "
+                       "link 'a'");
+}
+
+// Issue 19: an axis [1e200, 1e200, 0] overflowed its norm and became the
+// zero vector, exit 0.
+TEST(Urdf, HugeAxisIsNormalisedWithoutOverflow) {
+  SKIP_WITHOUT_URDFDOM();
+  const std::string path = testing_io::WriteTestFile(
+      "huge_axis.urdf",
+      "<robot name='r'><link name='a'/><link name='b'/>"
+      "<joint name='j' type='continuous'><parent link='a'/>"
+      "<child link='b'/><axis xyz='1e200 1e200 0'/></joint></robot>");
+  Skeleton s;
+  std::string error;
+  ASSERT_TRUE(LoadUrdf(path, UrdfImportOptions(), &s, nullptr, &error))
+      << error;
+  ASSERT_EQ(s.num_dofs(), 1);
+  const Eigen::Vector3d axis = s.frame(s.dof(0).frame).axis;
+  EXPECT_NEAR(axis.x(), M_SQRT1_2, 1e-15);
+  EXPECT_NEAR(axis.y(), M_SQRT1_2, 1e-15);
+  EXPECT_EQ(axis.z(), 0.0);
 }
 
 TEST(Urdf, FuzzedInputNeverCrashes) {

@@ -6,6 +6,7 @@
 #define CERES_IK_IO_INTERNAL_JSON_READER_H_
 
 #include <cmath>
+#include <initializer_list>
 #include <string>
 
 #include "Eigen/Core"
@@ -39,6 +40,10 @@ class JsonReader {
   // Each returns false (and records the error) if the member is missing or
   // has the wrong type. `path` is the JSON path of `object`.
   bool RequireObject(const Json& value, const std::string& path);
+  // Every member of `object` is one of `known` (a misspelt "unit" must not
+  // be ignored); false with "unknown field 'x' (expected a, b, c)".
+  bool CheckKnownFields(const Json& object, const std::string& path,
+                        std::initializer_list<const char*> known);
   // Optional top-level "format" and "version": when present they must be
   // `format` and `version`.
   bool CheckFormatAndVersion(const Json& root, const std::string& format,
@@ -47,6 +52,7 @@ class JsonReader {
                  std::string* value);
   bool GetNumber(const Json& object, const std::string& path, const char* key,
                  double* value);
+  // An integer that fits an int (4294967297 is an error, not 1).
   bool GetInt(const Json& object, const std::string& path, const char* key,
               int* value);
   // A finite number at `value` itself.
