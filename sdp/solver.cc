@@ -268,6 +268,29 @@ class SolveRun {
   double UserInfeasibility(const Eigen::VectorXd& residual) const;
   double RelativeGap(double dual) const;
 
+  // The best iterate seen, for a solve stopped by the iteration or time
+  // limit (Options::max_iterations, max_time_seconds): the last iterate
+  // within the feasibility tolerance, else the least infeasible one. A stop
+  // right after a staircase step would otherwise report the perturbed
+  // start of the new level (arch0 at its time limit: infeasibility 1.62,
+  // although an earlier level had reached 6.3e-7).
+  struct Snapshot {
+    bool valid = false;
+    Eigen::VectorXd x, y;
+    std::vector<int> ranks;
+    double sigma = 0.0;
+    double infeasibility = std::numeric_limits<double>::infinity();
+    int outer_iterations = 0;
+  };
+  // After an outer iteration: records (x_, y_, ranks, sigma_) when it is the
+  // best so far.
+  void KeepIfBest();
+  // At a limit stop: returns to the best iterate when the last one is
+  // outside the feasibility tolerance and the best is less infeasible.
+  void RestoreBest();
+  Snapshot best_;
+  bool limit_stop_ = false;
+
   // The certificate at the final point if none was formed, then the
   // Summary and the Solution in user units.
   void FinalCertificate();
@@ -381,6 +404,9 @@ void SolveRun::Run() {
       break;
     }
   }
+  if (limit_stop_ && termination_ == TerminationType::kNoConvergence) {
+    RestoreBest();
+  }
   if (termination_ == TerminationType::kNoConvergence) ProvedInfeasible();
   FinalCertificate();
   FillSummary();
@@ -423,9 +449,15 @@ bool SolveRun::Compile() {
   summary_->num_manifold_constraints = model_.num_manifold_constraints();
   num_blocks_ = problem_.num_blocks();
   num_constraints_ = problem_.num_constraints();
+  // No deadline by default (max_time_seconds = inf): the result then
+  // depends on the input and the options only, not on the machine's load.
+  // Limits beyond 1e9 s are none too (the cast below would overflow).
+  constexpr double kNoDeadlineSeconds = 1e9;
   deadline_ =
-      t0_ + std::chrono::duration_cast<Clock::duration>(
-                std::chrono::duration<double>(options_.max_time_seconds));
+      options_.max_time_seconds >= kNoDeadlineSeconds
+          ? Clock::time_point::max()
+          : t0_ + std::chrono::duration_cast<Clock::duration>(
+                      std::chrono::duration<double>(options_.max_time_seconds));
   return true;
 }
 
@@ -609,6 +641,7 @@ Step SolveRun::RunLevel() {
        outer < options_.max_outer_iterations && step == Step::kContinue;
        ++outer) {
     step = OuterIteration(outer, &prev_infeas, &level);
+    if (!limit_stop_) KeepIfBest();
     if (step != Step::kStop && !options_.callbacks.empty() &&
         InvokeCallbacks(true, x_)) {
       done_ = true;
@@ -626,6 +659,7 @@ Step SolveRun::OuterIteration(int outer, double* prev_infeas,
                options_.max_iterations - summary_->inner_iterations);
   if (budget <= 0 || Clock::now() > deadline_) {
     message_ = budget <= 0 ? "iteration limit reached" : "time limit reached";
+    limit_stop_ = true;
     done_ = true;
     return Step::kStop;
   }
@@ -1233,6 +1267,43 @@ bool SolveRun::EscapeSaddle() {
 // After a callback stop the certificate and bound are formed at the
 // returned point unless cert_ already is; otherwise (a limit, a failure)
 // only when none was formed.
+void SolveRun::KeepIfBest() {
+  if (!std::isfinite(infeas_) || !x_.allFinite()) return;
+  const double tol = options_.feasibility_tolerance;
+  const bool better = infeas_ <= tol || (best_.infeasibility > tol &&
+                                         infeas_ < best_.infeasibility);
+  if (!better) return;
+  best_.valid = true;
+  best_.x = x_;
+  best_.y = y_;
+  best_.sigma = sigma_;
+  best_.infeasibility = infeas_;
+  best_.outer_iterations = summary_->outer_iterations;
+  best_.ranks.resize(num_blocks_);
+  for (int k = 0; k < num_blocks_; ++k) best_.ranks[k] = model_.block(k).rank;
+}
+
+void SolveRun::RestoreBest() {
+  UpdatePrimal();
+  if (!best_.valid || infeas_ <= options_.feasibility_tolerance ||
+      !(best_.infeasibility < infeas_)) {
+    return;
+  }
+  for (int k = 0; k < num_blocks_; ++k) model_.set_rank(k, best_.ranks[k]);
+  model_.Layout();
+  x_ = best_.x;
+  y_ = best_.y;
+  sigma_ = best_.sigma;
+  UpdatePrimal();
+  // The certificate is formed anew at this point (FinalCertificate); the
+  // best bound so far stays (every bound is rigorous).
+  cert_ = Certificate();
+  cert_.dual_bound = -std::numeric_limits<double>::infinity();
+  cert_current_ = false;
+  message_ += "; reporting the best iterate (after outer iteration " +
+              std::to_string(best_.outer_iterations) + ")";
+}
+
 void SolveRun::FinalCertificate() {
   const bool user_stop = termination_ == TerminationType::kUserSuccess ||
                          termination_ == TerminationType::kUserFailure;

@@ -166,8 +166,14 @@ class Solver {
     int max_outer_iterations = 200;
     // Total inner iterations over the whole solve.
     int max_iterations = 200000;
-    // Wall-clock limit in seconds.
-    double max_time_seconds = 60.0;
+    // Wall-clock limit in seconds (> 0). The default, infinity, sets none:
+    // then every result is decided by the input, the options and the
+    // iteration limits above (max_inner_iterations, max_outer_iterations,
+    // max_iterations), and is the same on a busy machine. With a finite
+    // limit that ends the solve, the best iterate seen is reported (the
+    // last one within the feasibility tolerance, else the least
+    // infeasible), not the last.
+    double max_time_seconds = std::numeric_limits<double>::infinity();
     // Initial rank of every PSD block; 0 = automatic: p + 2 for a block
     // whose rows are all in identity groups (a Stiefel product, p the
     // largest group size), else the smallest r with r (r + 1) / 2 > m_k

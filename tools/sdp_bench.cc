@@ -267,6 +267,12 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
+  // --repeats=0 printed medians of nothing (nan) and exited 0.
+  if (FLAGS_repeats < 1) {
+    std::cerr << "error: --repeats must be >= 1 (got " << FLAGS_repeats
+              << ")\n";
+    return 1;
+  }
   if (!FLAGS_files.empty()) return RunFiles();
   const std::vector<std::string> names = ListInstances();
   if (names.empty()) {

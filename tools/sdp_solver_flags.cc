@@ -1,11 +1,19 @@
 #include "tools/sdp_solver_flags.h"
 
+#include <limits>
+
 #include "gflags/gflags.h"
 
 DEFINE_double(feasibility_tolerance, 1e-8, "Relative primal infeasibility.");
 DEFINE_double(gap_tolerance, 1e-8,
               "Relative duality gap (sdplib_test uses 1e-5 on hinf*).");
-DEFINE_double(max_time_seconds, 60.0, "Time limit per solve.");
+DEFINE_double(max_time_seconds, 0.0,
+              "Wall-clock limit per solve in seconds; 0: none (the default: "
+              "results then do not depend on the machine's load; the "
+              "iteration limits end a solve).");
+DEFINE_int32(max_iterations, 200000,
+             "Solver::Options::max_iterations: total inner iterations, the "
+             "deterministic limit of a solve.");
 DEFINE_int32(initial_rank, 0, "Initial rank (0 = automatic).");
 DEFINE_int32(max_rank, 0, "Maximum rank (0 = block size).");
 DEFINE_int32(seed, 1, "Seed of the random initial factors (>= 0).");
@@ -25,7 +33,14 @@ namespace ceres_ik {
 bool ApplySdpSolverFlags(sdp::Solver::Options* options, std::string* error) {
   options->feasibility_tolerance = FLAGS_feasibility_tolerance;
   options->gap_tolerance = FLAGS_gap_tolerance;
-  options->max_time_seconds = FLAGS_max_time_seconds;
+  if (!(FLAGS_max_time_seconds >= 0.0)) {
+    *error = "--max_time_seconds must be >= 0 (0: no limit)";
+    return false;
+  }
+  options->max_time_seconds = FLAGS_max_time_seconds == 0.0
+                                  ? std::numeric_limits<double>::infinity()
+                                  : FLAGS_max_time_seconds;
+  options->max_iterations = FLAGS_max_iterations;
   options->initial_rank = FLAGS_initial_rank;
   options->max_rank = FLAGS_max_rank;
   if (FLAGS_seed < 0) {

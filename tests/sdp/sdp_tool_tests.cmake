@@ -80,3 +80,21 @@ sdp_tool_test(sdp_bench.BadConstraintMethod TOOL sdp_bench EXPECT fail
 sdp_tool_test(sdp_bench.NanGapTolerance TOOL sdp_bench EXPECT fail
   ARGS "--files=${_dir}/trace.dat-s|--csdp=|--gap_tolerance=nan"
   REGEX "gap_tolerance must be finite and > 0")
+
+# Issue 19: --repeats=0 printed nan medians and exited 0.
+sdp_tool_test(sdp_bench.ZeroRepeats TOOL sdp_bench EXPECT fail
+  ARGS "--files=${_dir}/trace.dat-s|--csdp=|--repeats=0"
+  REGEX "--repeats must be >= 1")
+# Issue 19: the 15-byte "0 1 100000000" ran 85 s to 3.5 GB and aborted with
+# bad_alloc in Spectra; a directory read as an empty file ("line 0").
+file(WRITE ${_dir}/huge_block.dat-s "0\n1\n100000000\n")
+sdp_tool_test(sdp_tool.HugeBlockIsRejected TOOL sdp_tool EXPECT fail
+  ARGS "${_dir}/huge_block.dat-s"
+  REGEX "huge_block.dat-s:3: block 1 of size 100000000 exceeds the largest PSD block read")
+sdp_tool_test(sdp_tool.DirectoryIsNotAFile TOOL sdp_tool EXPECT fail
+  ARGS "${_dir}" REGEX "sdp_tool_cli: is a directory, not a file")
+# The solver's default has no wall-clock limit (results do not depend on
+# the machine's load); a negative limit is rejected.
+sdp_tool_test(sdp_tool.NegativeTimeLimit TOOL sdp_tool EXPECT fail
+  ARGS "${_dir}/trace.dat-s|--max_time_seconds=-1"
+  REGEX "--max_time_seconds must be >= 0")

@@ -299,6 +299,64 @@ TEST(Solver, BoundStaysValidWhenStoppedEarly) {
   EXPECT_GE(sum.dual_bound, 4.0 - kBoundRoundOff);
 }
 
+// Issue 19: when arch0 hit its time limit the solver reported its last
+// iterate (infeasibility 1.62, the perturbed start of a new staircase level)
+// although an earlier level had reached 6.3e-7. Deterministically: stop one
+// inner iteration into the second level of a theta solve started at rank 1.
+TEST(Solver, LimitStopReportsTheBestIterate) {
+  std::vector<std::pair<int, int>> petersen;
+  for (int i = 0; i < 5; ++i) {
+    petersen.emplace_back(i, (i + 1) % 5);
+    petersen.emplace_back(5 + i, 5 + (i + 2) % 5);
+    petersen.emplace_back(i, 5 + i);
+  }
+  const Problem problem = ThetaProblem(10, petersen);
+  Solver::Options options;
+  options.initial_rank = 1;
+  Solution full_solution;
+  Solver::Summary full;
+  Solver::Solve(options, problem, &full_solution, &full);
+  ASSERT_GE(full.levels.size(), 2u) << full.FullReport();
+  const Solver::LevelSummary& first = full.levels[0];
+  options.max_iterations = first.inner_iterations + 1;
+  Solution solution;
+  Solver::Summary summary;
+  Solver::Solve(options, problem, &solution, &summary);
+  EXPECT_EQ(summary.termination_type, TerminationType::kNoConvergence);
+  EXPECT_NE(summary.message.find("iteration limit reached; reporting the best "
+                                 "iterate"),
+            std::string::npos)
+      << summary.FullReport();
+  // The end of the first level, not the perturbed start of the second.
+  EXPECT_LE(summary.primal_infeasibility,
+            std::max(first.infeasibility, options.feasibility_tolerance))
+      << summary.FullReport();
+  EXPECT_EQ(summary.final_ranks, first.ranks);
+  EXPECT_NEAR(summary.primal_objective, first.primal_objective, 1e-9);
+  // The bound is still rigorous: theta(Petersen) = 4.
+  EXPECT_GE(summary.dual_bound, 4.0 - kBoundRoundOff);
+}
+
+// Issue 19: the default has no wall-clock limit, so that a result does not
+// depend on the machine's load; any positive limit, also infinity, is valid.
+TEST(Solver, DefaultHasNoTimeLimit) {
+  const Solver::Options defaults;
+  EXPECT_EQ(defaults.max_time_seconds,
+            std::numeric_limits<double>::infinity());
+  std::string error;
+  EXPECT_TRUE(defaults.IsValid(&error)) << error;
+  Solver::Options options;
+  options.max_time_seconds = 1e300;  // Beyond a steady_clock duration.
+  Solution solution;
+  const Solver::Summary summary =
+      SolveOrDie(MaxCutProblem(5, Cycle(5), std::vector<double>(5, 1.0)),
+                 &solution, options);
+  // Goemans-Williamson value of C_5 (MaxCutOfOddCycleHasClosedForm).
+  EXPECT_NEAR(summary.primal_objective,
+              5.0 * (1.0 - std::cos(M_PI * 4.0 / 5.0)) / 2.0,
+              kObjectiveTolerance);
+}
+
 TEST(Solver, InvalidOptionsAndProblems) {
   Solver::Options options;
   options.rank_increment = 0;
