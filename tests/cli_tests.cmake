@@ -18,6 +18,10 @@ if(CMAKE_SCRIPT_MODE_FILE)
   ik_tool_check_run(${OUTPUT})
   if(EXPECT STREQUAL "fail")
     ik_tool_check_failure("${rc}" "${err}" "${STDERR_REGEX}")
+    # E.g. "^$": the run failed before printing (and solving) anything.
+    if(STDOUT_REGEX AND NOT out MATCHES "${STDOUT_REGEX}")
+      message(FATAL_ERROR "stdout does not match '${STDOUT_REGEX}'")
+    endif()
   elseif(EXPECT STREQUAL "ok")
     if(NOT rc EQUAL 0)
       message(FATAL_ERROR "expected exit 0, got ${rc}")
@@ -94,6 +98,24 @@ file(WRITE ${_cli_dir}/far_frame.bvh
   "    End Site\n    {\n      OFFSET 0 -40 0\n    }\n  }\n}\n"
   "MOTION\nFrames: 2\nFrame Time: 0.033333\n0 0 0 0 0 0 10\n"
   "1e300 0 0 0 0 0 20\n")
+
+# Issue 19's bad inputs (a file each test writes).
+file(WRITE ${_cli_dir}/huge_root.bvh
+  "HIERARCHY\nROOT hips\n{\n  OFFSET 1e308 0 0\n"
+  "  CHANNELS 4 Xposition Yposition Zposition Xrotation\n"
+  "  End Site\n  {\n    OFFSET 0 -40 0\n  }\n}\n"
+  "MOTION\nFrames: 1\nFrame Time: 0.033333\n1e308 0 0 0\n")
+file(WRITE ${_cli_dir}/no_channels.bvh
+  "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n}\nMOTION\nFrames: 30000000\n"
+  "Frame Time: 0.1\n")
+file(WRITE ${_cli_dir}/small.asf
+  ":units\n  length 1.0\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n"
+  "  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n"
+  "  begin\n    name upper\n    direction 1 0 0\n    length 2\n"
+  "    axis 0 0 0 XYZ\n    dof rx\n  end\n:hierarchy\n  begin\n"
+  "    root upper\n  end\n")
+file(WRITE ${_cli_dir}/huge_root.amc "1\nroot 1e308 0 0 0 0 0\nupper 0\n")
+file(MAKE_DIRECTORY ${_cli_dir}/dir.json)
 
 set(_hand ${PROJECT_SOURCE_DIR}/data/hand.json)
 set(_body ${PROJECT_SOURCE_DIR}/data/body.json)
@@ -172,12 +194,38 @@ ceres_ik_cli_test(NanCalibrationPrior EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--calibration_prior=nan"
   STDERR_REGEX "--calibration_prior must be finite and >= 0")
 # The out-of-range frame fails by name; the run exits non-zero.
+# The out-of-range frame is rejected when the file is read, naming its line
+# (it used to fail later as "1 frame(s) failed").
 ceres_ik_cli_test(MotionFrameOutOfRange EXPECT fail
   ARGS "--motion=${_cli_dir}/far_frame.bvh|--observe=all|--noprogress"
-  STDERR_REGEX "1 frame.s. failed")
+  STDERR_REGEX "far_frame.bvh:20: frame 1: the root position .* is out of range")
+# Issue 19: OFFSET 1e308 plus Xposition 1e308 overflowed to inf and
+# --motion aborted on Check failed: pose.IsValidFor(skeleton).
+ceres_ik_cli_test(MotionHugeRootPosition EXPECT fail
+  ARGS "--motion=${_cli_dir}/huge_root.bvh|--observe=all|--noprogress"
+  STDERR_REGEX "huge_root.bvh:14: frame 0: the root position .* is out of range")
+ceres_ik_cli_test(MotionHugeAmcRootPosition EXPECT fail
+  ARGS "--motion=${_cli_dir}/huge_root.amc|--skeleton=${_cli_dir}/small.asf|--observe=all|--noprogress"
+  STDERR_REGEX "huge_root.amc:1: frame 1: the root position .* is out of range")
+# Issue 19: a 69-byte BVH without channels and 'Frames: 30000000' aborted
+# (bad_alloc after 2.8 GB).
+ceres_ik_cli_test(BvhNoChannelsHugeFrames EXPECT fail
+  ARGS "--skeleton=${_cli_dir}/no_channels.bvh|--synthetic_seed=1"
+  STDERR_REGEX "no_channels.bvh:7: 'Frames: 30000000' but the hierarchy has no channels")
+# Issue 19: a directory read as an empty file.
+ceres_ik_cli_test(SkeletonIsADirectory EXPECT fail
+  ARGS "--skeleton=${_cli_dir}/dir.json|--synthetic_seed=1"
+  STDERR_REGEX "dir.json: is a directory, not a file")
+# Issue 19: --output into a missing directory failed only after the solve,
+# with no reason; now before anything is solved (stdout empty).
 ceres_ik_cli_test(UnwritableOutput EXPECT fail
   ARGS "--skeleton=${_hand}|--synthetic_seed=1|--num_starts=1|--output=${_cli_dir}/no_such_dir/out.json"
-  STDERR_REGEX "out.json: cannot write")
+  STDERR_REGEX "--output=.*/no_such_dir/out.json: directory '.*/no_such_dir' does not exist"
+  STDOUT_REGEX "^$")
+ceres_ik_cli_test(UnwritableSequenceCsv EXPECT fail
+  ARGS "--motion=${_cli_dir}/far_frame.bvh|--noprogress|--output_csv=${_cli_dir}/no_such_dir/fit.csv"
+  STDERR_REGEX "--output_csv=.*: directory '.*/no_such_dir' does not exist"
+  STDOUT_REGEX "^$")
 
 # ---- Good input. ----
 if(EXISTS ${PROJECT_SOURCE_DIR}/data/hand.flags)

@@ -1,6 +1,11 @@
 #include "tools/ik_output.h"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 
 #include "ceres_ik/forward_kinematics.h"
 #include "nlohmann/json.hpp"
@@ -107,6 +112,34 @@ std::string ResultsToJson(const Skeleton& skeleton, const std::string& method,
     out["frames"] = list;
   }
   return out.dump(2) + "\n";
+}
+
+bool CheckOutputPath(const std::string& flag, const std::string& path,
+                     std::string* error) {
+  const std::string what = flag + "=" + path + ": ";
+  struct stat info;
+  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) {
+    *error = what + "is a directory, not a file";
+    return false;
+  }
+  const std::string::size_type slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "."
+                          : slash == 0               ? "/"
+                                                     : path.substr(0, slash);
+  if (stat(dir.c_str(), &info) != 0) {
+    *error = what + "directory '" + dir + "' does not exist";
+    return false;
+  }
+  if (!S_ISDIR(info.st_mode)) {
+    *error = what + "'" + dir + "' is not a directory";
+    return false;
+  }
+  if (access(dir.c_str(), W_OK) != 0) {
+    *error = what + "directory '" + dir + "' is not writable (" +
+             std::strerror(errno) + ")";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace ceres_ik

@@ -32,6 +32,13 @@ struct FrameResult {
 std::string ResultsToJson(const Skeleton& skeleton, const std::string& method,
                           const std::vector<FrameResult>& frames);
 
+// Checks, before any solve, that `path` (the value of `flag`, e.g.
+// "--output") can be written: its directory exists and is writable and the
+// path is not a directory. False with "--output=a/b.json: directory 'a' does
+// not exist" and the like.
+bool CheckOutputPath(const std::string& flag, const std::string& path,
+                     std::string* error);
+
 }  // namespace ceres_ik
 
 #endif  // CERES_IK_TOOLS_IK_OUTPUT_H_

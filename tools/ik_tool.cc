@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ceres_ik/internal/stopwatch.h"
@@ -29,6 +30,11 @@
 #include "tools/ik_sequence.h"
 #include "tools/sdp_ik_flags.h"
 #include "tools/svg.h"
+
+// Outputs of the sequence mode (tools/ik_sequence.cc), checked up front too.
+DECLARE_string(output_csv);
+DECLARE_string(output_bvh);
+DECLARE_string(calibrated_skeleton);
 
 DEFINE_string(skeleton, "",
               "Skeleton file: .json (docs/skeleton_format.md), .urdf, .bvh or "
@@ -106,6 +112,20 @@ int Run() {
   {
     std::string flag_error;
     if (!ValidateSequenceFlags(&flag_error)) return Fail(flag_error);
+    // Every output path before any solve: a missing directory used to fail
+    // only after the solve, with no reason.
+    const std::pair<const char*, const std::string*> outputs[] = {
+        {"--output", &FLAGS_output},
+        {"--svg", &FLAGS_svg},
+        {"--export_sdpa", &FLAGS_export_sdpa},
+        {"--output_csv", &FLAGS_output_csv},
+        {"--output_bvh", &FLAGS_output_bvh},
+        {"--calibrated_skeleton", &FLAGS_calibrated_skeleton}};
+    for (const auto& [flag, path] : outputs) {
+      if (!path->empty() && !CheckOutputPath(flag, *path, &flag_error)) {
+        return Fail(flag_error);
+      }
+    }
   }
   // --motion, --sequence, --calibrate_bones: tools/ik_sequence.cc.
   if (SequenceModeRequested()) return RunSequenceMode();
