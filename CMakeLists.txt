@@ -18,6 +18,27 @@ option(CERES_IK_BUILD_TOOLS "Build ik_tool, sdp_tool and the benchmarks" ON)
 
 include(GNUInstallDirs)
 
+# Sanitizers and fuzzing (clang; .ci/run and tests/fuzz/README.md):
+#   -DCERES_IK_SANITIZE=ON  every target with ASan + UBSan (aborting on the
+#                           first report);
+#   -DCERES_IK_FUZZ=ON      also libFuzzer coverage and the
+#                           fuzz_<parser>_libfuzzer binaries (implies the
+#                           sanitizers).
+option(CERES_IK_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(CERES_IK_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(CERES_IK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CERES_IK_FUZZ needs clang (CXX=clang++)")
+  endif()
+  set(CERES_IK_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(CERES_IK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(glog REQUIRED)
 find_package(Ceres 2.1 REQUIRED)

@@ -33,4 +33,5 @@ set_tests_properties(install_consumer PROPERTIES
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
   add_subdirectory(io)
 endif()
+add_subdirectory(fuzz)
 include(${CMAKE_CURRENT_SOURCE_DIR}/examples_tests.cmake OPTIONAL)
