@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <ostream>
 #include <string>
 
@@ -65,10 +66,10 @@ TEST_P(AgreesWithCsdp, OnTheExportedInstance) {
                                 &relaxation, &error))
       << error;
 
-  // SdpIkProblem's SDP settings, without its 1 s wall-clock limit: this
-  // checks the optimum, not the speed on a loaded CI machine.
+  // SdpIkProblem's SDP settings without a wall-clock limit: this checks
+  // the optimum, and its outcome must not depend on the machine's load.
   sdp::Solver::Options options = defaults.sdp;
-  options.max_time_seconds = 60.0;
+  options.max_time_seconds = std::numeric_limits<double>::infinity();
   sdp::Solution solution;
   sdp::Solver::Summary summary;
   sdp::Solver::Solve(options, relaxation.problem(), &solution, &summary);

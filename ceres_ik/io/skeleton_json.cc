@@ -1,6 +1,7 @@
 #include "ceres_ik/io/skeleton_json.h"
 
 #include <cmath>
+#include <utility>
 
 #include "ceres_ik/internal/safe_normalize.h"
 #include "ceres_ik/io/internal/json_reader.h"
@@ -185,14 +186,19 @@ bool ParseSkeletonJson(const std::string& text, const std::string& source,
     return fail();
   }
   std::vector<JointSpec> joints;
+  joints.reserve(joints_it->size());
   for (size_t i = 0; i < joints_it->size(); ++i) {
     JointSpec joint;
     if (!ReadJoint((*joints_it)[i], "/joints/" + std::to_string(i), mm_per_unit,
                    rad_per_unit, &reader, &joint)) {
       return fail();
     }
-    joints.push_back(joint);
+    joints.push_back(std::move(joint));
+    // Each joint's DOM is released once read: the DOM is several times the
+    // size of the joints (a 100k-joint chain: ~100 MB).
+    (*joints_it)[i] = nullptr;
   }
+  root = Json();
   std::string validation;
   if (!Skeleton::Create(name, joints, skeleton, &validation)) {
     *error = source + ": " + validation;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -438,7 +439,8 @@ TEST(UrdfRobots, IkReachesRandomReachableTargets) {
       SdpIkProblem::Options sdp_options;
       // Deterministic: the SDP stops on its tolerances or an exact fit,
       // not on a loaded machine's clock.
-      sdp_options.sdp.max_time_seconds = 60.0;
+      sdp_options.sdp.max_time_seconds =
+          std::numeric_limits<double>::infinity();
       sdp_options.warm_start = false;
       SdpIkProblem sdp_ik(&s, sdp_options);
       const double exact_mm = local_options.exact_fit_tolerance_mm;

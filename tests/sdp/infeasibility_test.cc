@@ -16,9 +16,12 @@ namespace ceres_ik {
 namespace sdp {
 namespace {
 
-Solver::Summary Solve(const Problem& p, double max_time_seconds = 10.0) {
+// No wall-clock limit (the solver's default): the outcome must not depend on
+// the machine's load; `max_iterations` (total inner iterations) ends a solve
+// that does not converge.
+Solver::Summary Solve(const Problem& p, int max_iterations = 200000) {
   Solver::Options options;
-  options.max_time_seconds = max_time_seconds;
+  options.max_iterations = max_iterations;
   Solution solution;
   Solver::Summary summary;
   Solver::Solve(options, p, &solution, &summary);
@@ -87,7 +90,7 @@ TEST(PrimalInfeasibility, WeaklyInfeasibleIsNotClaimed) {
   p.AddConstraintEntry(c0, 0, 0, 0, 1.0);
   const int c1 = p.AddConstraint(1.0);
   p.AddConstraintEntry(c1, 0, 0, 1, 0.5);
-  const Solver::Summary s = Solve(p, 2.0);
+  const Solver::Summary s = Solve(p, 20000);
   EXPECT_NE(s.termination_type, TerminationType::kPrimalInfeasible)
       << s.FullReport();
   EXPECT_NE(s.termination_type, TerminationType::kConvergence);

@@ -156,12 +156,12 @@ TEST_P(Sdplib, MatchesTableAndCsdp) {
   Problem problem;
   std::string error;
   ASSERT_TRUE(ReadSdpa(file, &problem, &error)) << error;
+  // The solver's defaults: no wall-clock limit, so the outcome does not
+  // depend on the machine's load or a sanitizer's slowdown (issue 19: a
+  // 30 s cap failed control2 under ctest -j2 on a loaded machine). The
+  // iteration limits bound the solve; the slowest instances take 4-7 s on a
+  // quiet machine (arch0, control2).
   Solver::Options options;
-  // A cap that keeps the whole suite within budget; the slowest instances
-  // take 4-7 s on a quiet machine (arch0, control2) and up to 2x that with
-  // other jobs on the cores (arch0 hit 15 s under ctest -j2 and a loaded
-  // machine).
-  options.max_time_seconds = 30.0;
   options.gap_tolerance = GapTolerance(name);
   Solution solution;
   Solver::Summary summary;

@@ -556,8 +556,7 @@ TEST(Solver, ExactIkFitCertifiesWithTrivialDual) {
   ASSERT_TRUE(ReadIkHandProblem(&p));
   // csdp 6.2 on the same file: primal -5.6966579e-11, dual -8.6835920e-10.
   constexpr double kCsdpObjective = -5.6966579e-11;
-  Solver::Options options;
-  options.max_time_seconds = 20.0;
+  Solver::Options options;  // No wall-clock limit: load-independent.
   // The certificate must hold at the automatic rank (5): the ALM
   // multipliers alone give lambda_min(S) ~ -3e-6 there, which is not a
   // saddle but would make the staircase climb.
@@ -584,8 +583,7 @@ TEST(Solver, PreconditionerOnAndOffReachTheSameCertifiedOptimum) {
     SCOPED_TRACE(variant == 0   ? "plain CG"
                  : variant == 1 ? "preconditioned"
                                 : "preconditioned after 25 CG iterations");
-    Solver::Options options;
-    options.max_time_seconds = 20.0;
+    Solver::Options options;  // No wall-clock limit: load-independent.
     options.preconditioner = variant > 0;
     options.preconditioner_min_cg_iterations = variant == 2 ? 25 : 0;
     Solution s;
