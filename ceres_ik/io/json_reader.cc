@@ -2,10 +2,12 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <climits>
 #include <cstdint>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "sdp/internal/quote.h"
 
@@ -13,33 +15,87 @@ namespace ceres_ik {
 namespace io_internal {
 namespace {
 
-// Records where the first error is. A number too large for a double (e.g.
-// 1e999, out_of_range.406) reaches this callback with its position like a
-// syntax error does, but the exception a throwing parse raises for it carries
-// no byte offset.
-class ErrorPosition : public nlohmann::json_sax<Json> {
+// nlohmann's message without "[json.exception.parse_error.101] parse error at
+// line 1, column 3: ", its quoted input ("last read: '...'", "number
+// overflow parsing '...'", up to the whole token) cut to a short, printable
+// excerpt, and a hint for the non-JSON literals NaN and Infinity. Reads the
+// message in place: it may hold a 100 MB token.
+std::string CleanJsonMessage(std::string_view what) {
+  const std::string_view::size_type column = what.find(", column ");
+  if (column != std::string_view::npos) {
+    const std::string_view::size_type colon = what.find(": ", column);
+    if (colon != std::string_view::npos) what = what.substr(colon + 2);
+  } else if (what.substr(0, 16) == "[json.exception." &&
+             what.find("] ") != std::string_view::npos) {
+    what = what.substr(what.find("] ") + 2);
+  }
+  const std::string_view::size_type open = what.find('\'');
+  if (open == std::string_view::npos) return std::string(what);
+  std::string_view::size_type close = what.find("'; expected", open + 1);
+  if (close == std::string_view::npos) close = what.rfind('\'');
+  if (close <= open) return std::string(what);
+  const std::string_view token = what.substr(open + 1, close - open - 1);
+  std::string hint;
+  const std::string_view::size_type last = token.find_last_of("[{,: \t\r\n");
+  const size_t start = last == std::string_view::npos ? 0 : last + 1;
+  if (start < token.size() &&
+      std::string_view("NnIi").find(token[start]) != std::string_view::npos) {
+    hint = " (NaN and Infinity are not JSON numbers)";
+  }
+  // Quote() reads at most its excerpt; its byte count is the token's size.
+  const size_t excerpt = std::min(token.size(), sdp::internal::kMaxQuotedBytes);
+  std::string quoted =
+      sdp::internal::Quote(std::string(token.substr(0, excerpt)));
+  if (token.size() > excerpt) {
+    quoted.pop_back();  // The closing quote.
+    quoted += "...' (" + std::to_string(token.size()) + " bytes)";
+  }
+  return std::string(what.substr(0, open)) + quoted +
+         std::string(what.substr(close + 1)) + hint;
+}
+
+// Builds the DOM (nlohmann's own SAX DOM builder) and records where the
+// first error is, in one pass: a throwing parse gives no byte offset for a
+// number too large for a double (1e999, out_of_range.406), and a second pass
+// for the position doubled the time of a 100 MB bad token.
+class DomWithErrorPosition {
  public:
-  bool null() override { return true; }
-  bool boolean(bool) override { return true; }
-  bool number_integer(number_integer_t) override { return true; }
-  bool number_unsigned(number_unsigned_t) override { return true; }
-  bool number_float(number_float_t, const string_t&) override { return true; }
-  bool string(string_t&) override { return true; }
-  bool binary(binary_t&) override { return true; }
-  bool start_object(std::size_t) override { return true; }
-  bool key(string_t&) override { return true; }
-  bool end_object() override { return true; }
-  bool start_array(std::size_t) override { return true; }
-  bool end_array() override { return true; }
-  bool parse_error(std::size_t position, const std::string&,
-                   const Json::exception& e) override {
+  explicit DomWithErrorPosition(Json* root)
+      : dom_(*root, /*allow_exceptions=*/false) {}
+
+  bool null() { return dom_.null(); }
+  bool boolean(bool value) { return dom_.boolean(value); }
+  bool number_integer(Json::number_integer_t value) {
+    return dom_.number_integer(value);
+  }
+  bool number_unsigned(Json::number_unsigned_t value) {
+    return dom_.number_unsigned(value);
+  }
+  bool number_float(Json::number_float_t value, const Json::string_t& text) {
+    return dom_.number_float(value, text);
+  }
+  bool string(Json::string_t& value) { return dom_.string(value); }
+  bool binary(Json::binary_t& value) { return dom_.binary(value); }
+  bool start_object(std::size_t size) { return dom_.start_object(size); }
+  bool key(Json::string_t& value) { return dom_.key(value); }
+  bool end_object() { return dom_.end_object(); }
+  bool start_array(std::size_t size) { return dom_.start_array(size); }
+  bool end_array() { return dom_.end_array(); }
+  template <typename Exception>
+  bool parse_error(std::size_t position, const std::string& /*last_token*/,
+                   const Exception& e) {
+    failed = true;
     byte = position;
-    what = e.what();
+    what = CleanJsonMessage(e.what());
     return false;
   }
 
+  bool failed = false;
   size_t byte = 0;
   std::string what = "invalid JSON";
+
+ private:
+  nlohmann::detail::json_sax_dom_parser<Json> dom_;
 };
 
 }  // namespace
@@ -57,7 +113,18 @@ bool ReadFile(const std::string& path, std::string* text, std::string* error) {
     *error = path + ": cannot open file for reading";
     return false;
   }
-  std::ostringstream buffer;
+  // Straight into `text` (a stringstream held a second copy).
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size >= 0 && in) {
+    text->resize(static_cast<size_t>(size));
+    in.read(text->data(), size);
+    if (in.gcount() == size) return true;
+    in.clear();
+    in.seekg(0, std::ios::beg);
+  }
+  std::ostringstream buffer;  // Not seekable (e.g. a pipe).
   buffer << in.rdbuf();
   if (in.bad()) {
     *error = path + ": read error";
@@ -83,64 +150,13 @@ bool WriteFile(const std::string& path, const std::string& text,
   return true;
 }
 
-namespace {
-
-// nlohmann's message without "[json.exception.parse_error.101] parse error at
-// line 1, column 3: ", its quoted input ("last read: '...'") cut to a short,
-// printable excerpt, and a hint for the non-JSON literals NaN and Infinity.
-std::string CleanJsonMessage(std::string what) {
-  const std::string::size_type column = what.find(", column ");
-  if (column != std::string::npos) {
-    const std::string::size_type colon = what.find(": ", column);
-    if (colon != std::string::npos) what = what.substr(colon + 2);
-  } else if (what.rfind("[json.exception.", 0) == 0 &&
-             what.find("] ") != std::string::npos) {
-    what = what.substr(what.find("] ") + 2);
-  }
-  // nlohmann quotes the input it choked on ("last read: '...'", "number
-  // overflow parsing '...'"), up to the whole token: keep an excerpt.
-  const std::string::size_type open = what.find('\'');
-  if (open != std::string::npos) {
-    std::string::size_type close = what.find("'; expected", open + 1);
-    if (close == std::string::npos) close = what.rfind('\'');
-    if (close > open) {
-      const std::string token = what.substr(open + 1, close - open - 1);
-      std::string hint;
-      const std::string::size_type last = token.find_last_of("[{,: \t\r\n");
-      const size_t start = last == std::string::npos ? 0 : last + 1;
-      if (start < token.size() &&
-          std::string("NnIi").find(token[start]) != std::string::npos) {
-        hint = " (NaN and Infinity are not JSON numbers)";
-      }
-      what = what.substr(0, open) + sdp::internal::Quote(token) +
-             what.substr(close + 1) + hint;
-    }
-  }
-  return what;
-}
-
-}  // namespace
-
 bool ParseJson(const std::string& text, const std::string& source, Json* json,
                std::string* error) {
-  // One parse: a syntax error's exception carries its byte offset. A number
-  // too large for a double (e.g. 1e999, out_of_range.406) does not, so only
-  // then a SAX pass finds the position.
-  size_t byte = 0;
-  std::string what;
-  try {
-    *json = Json::parse(text);
-    return true;
-  } catch (const Json::parse_error& e) {
-    byte = e.byte;
-    what = e.what();
-  } catch (const Json::exception& e) {
-    ErrorPosition sax;
-    Json::sax_parse(text, &sax);
-    byte = sax.byte;
-    what = sax.what.empty() ? e.what() : sax.what;
-  }
-  what = CleanJsonMessage(what);
+  DomWithErrorPosition sax(json);
+  const bool ok = Json::sax_parse(text, &sax);
+  if (ok && !sax.failed) return true;
+  const size_t byte = sax.byte;
+  const std::string& what = sax.what;
   int line = 1, column = 1;
   for (size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
     if (text[i] == '\n') {
