@@ -533,8 +533,8 @@ bool AsfParser::Parse(const AsfImportOptions& options, AsfSkeleton* asf,
       has_bonedata_ = true;
       while (ok && i_ < lines_.size() && !AtSection()) {
         if (Lower(lines_[i_].tokens[0]) != "begin") {
-          ok = Fail(lines_[i_].number, "expected 'begin' of a bone, found '" +
-                                           lines_[i_].tokens[0] + "'");
+          ok = Fail(lines_[i_].number, "expected 'begin' of a bone, found " +
+                                           Quote(lines_[i_].tokens[0]));
         } else {
           ok = ParseBone();
         }
@@ -707,9 +707,9 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
   }
   for (size_t b = 0; b < bones_.size(); ++b) {
     if (!visited[b]) {
-      return Fail(parent_line_[b], "':hierarchy': bone '" +
-                                       bones_[b].bone.name +
-                                       "' is not connected to the root "
+      return Fail(parent_line_[b], "':hierarchy': bone " +
+                                       Quote(bones_[b].bone.name) +
+                                       " is not connected to the root "
                                        "(cycle)");
     }
   }

@@ -31,7 +31,9 @@ std::string CleanJsonMessage(std::string_view what) {
   }
   const std::string_view::size_type open = what.find('\'');
   if (open == std::string_view::npos) return std::string(what);
-  std::string_view::size_type close = what.find("'; expected", open + 1);
+  // The token may hold anything, also "'; expected": nlohmann's own suffix
+  // is after the last one.
+  std::string_view::size_type close = what.rfind("'; expected ");
   if (close == std::string_view::npos) close = what.rfind('\'');
   if (close <= open) return std::string(what);
   const std::string_view token = what.substr(open + 1, close - open - 1);
@@ -86,7 +88,9 @@ class DomWithErrorPosition {
                    const Exception& e) {
     failed = true;
     byte = position;
-    what = CleanJsonMessage(e.what());
+    // Whatever the split above made of an odd token, the message is
+    // printable and short.
+    what = sdp::internal::Printable(CleanJsonMessage(e.what()), 400);
     return false;
   }
 

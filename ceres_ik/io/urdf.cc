@@ -167,6 +167,13 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
                ": XML error: " + document.ErrorDesc();
       return false;
     }
+    // Per child link: the joint that has it as child.
+    struct JointLink {
+      std::string joint;
+      std::string parent;
+      int line = 0;
+    };
+    std::map<std::string, JointLink> parent_joint;
     const TiXmlElement* robot = document.FirstChildElement("robot");
     if (robot == nullptr) {
       *error = source + ": no <robot> element";
@@ -179,7 +186,8 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
       if (e->ValueStr() == "joint") lines.joints[name] = e->Row();
       if (e->ValueStr() == "link") lines.links[name] = e->Row();
       // urdfdom takes such a joint into a cycle (and leaks it); its message
-      // does not name the joint.
+      // does not name the joint. Longer cycles and second parents are
+      // checked below.
       if (e->ValueStr() == "joint") {
         const TiXmlElement* parent = e->FirstChildElement("parent");
         const TiXmlElement* child = e->FirstChildElement("child");
@@ -194,7 +202,41 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
                    Quote(parent_link);
           return false;
         }
+        if (parent_link != nullptr && child_link != nullptr) {
+          const auto [it, inserted] = parent_joint.emplace(
+              child_link, JointLink{name, parent_link, e->Row()});
+          if (!inserted) {
+            *error = source + ":" + std::to_string(e->Row()) + ": joint " +
+                     Quote(name) + ": link " + Quote(child_link) +
+                     " is already the child of joint " +
+                     Quote(it->second.joint) + " (line " +
+                     std::to_string(it->second.line) + ")";
+            return false;
+          }
+        }
       }
+    }
+    // A cycle of joints (l1 -> l2 -> l1) leaks inside urdfdom too: walk up
+    // from every link, each link once (O(joints)).
+    std::map<std::string, int> state;  // 1: on the current walk, 2: done.
+    for (const auto& start : parent_joint) {
+      std::vector<std::string> walk;
+      std::string link = start.first;
+      while (state[link] == 0) {
+        state[link] = 1;
+        walk.push_back(link);
+        const auto up = parent_joint.find(link);
+        if (up == parent_joint.end()) break;
+        link = up->second.parent;
+        if (state[link] == 1) {
+          const JointLink& j = parent_joint.at(link);
+          *error = source + ":" + std::to_string(j.line) + ": joint " +
+                   Quote(j.joint) + ": the joints form a cycle through link " +
+                   Quote(link);
+          return false;
+        }
+      }
+      for (const std::string& l : walk) state[l] = 2;
     }
   }
 

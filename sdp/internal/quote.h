@@ -15,11 +15,11 @@ namespace internal {
 constexpr size_t kMaxQuotedBytes = 80;
 
 // `text` with bytes outside printable ASCII as \xNN (and \n, \t, \r, \\, \'
-// escaped), cut after kMaxQuotedBytes input bytes with "..." appended.
-inline std::string Escape(const std::string& text) {
+// escaped), cut after max_bytes input bytes with "..." appended.
+inline std::string Escape(const std::string& text,
+                          size_t max_bytes = kMaxQuotedBytes) {
   std::string out;
-  const size_t n =
-      text.size() < kMaxQuotedBytes ? text.size() : kMaxQuotedBytes;
+  const size_t n = text.size() < max_bytes ? text.size() : max_bytes;
   for (size_t i = 0; i < n; ++i) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
     if (c == '\n') {
@@ -32,6 +32,25 @@ inline std::string Escape(const std::string& text) {
       out += '\\';
       out += static_cast<char>(c);
     } else if (c < 0x20 || c >= 0x7f) {
+      char buffer[8];
+      std::snprintf(buffer, sizeof(buffer), "\\x%02x", c);
+      out += buffer;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  if (n < text.size()) out += "...";
+  return out;
+}
+
+// `text` with only the bytes outside printable ASCII escaped (\xNN), cut
+// after max_bytes with "...": for a whole message that may hold input.
+inline std::string Printable(const std::string& text, size_t max_bytes) {
+  std::string out;
+  const size_t n = text.size() < max_bytes ? text.size() : max_bytes;
+  for (size_t i = 0; i < n; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c >= 0x7f) {
       char buffer[8];
       std::snprintf(buffer, sizeof(buffer), "\\x%02x", c);
       out += buffer;

@@ -234,6 +234,32 @@ TEST(Urdf, SameParentAndChildNamesTheJoint) {
   EXPECT_EQ(error, path +
                        ":3: joint 'loop': parent and child are the same "
                        "link 'a'");
+  // Found by fuzz_urdf: a longer cycle leaked inside urdfdom too, and a
+  // link that is the child of two joints.
+  const std::string links =
+      "<robot name='r'>\n<link name='a'/><link name='b'/><link name='c'/>\n";
+  EXPECT_FALSE(ParseUrdf(links +
+                             "<joint name='ab' type='fixed'><parent link='a'/>"
+                             "<child link='b'/></joint>\n"
+                             "<joint name='bc' type='fixed'><parent link='b'/>"
+                             "<child link='c'/></joint>\n"
+                             "<joint name='cb' type='fixed'><parent link='c'/>"
+                             "<child link='b'/></joint>\n</robot>\n",
+                         "cycle.urdf", UrdfImportOptions(), &s, nullptr,
+                         &error));
+  EXPECT_EQ(error,
+            "cycle.urdf:5: joint 'cb': link 'b' is already the child of joint "
+            "'ab' (line 3)");
+  EXPECT_FALSE(ParseUrdf(links +
+                             "<joint name='bc' type='fixed'><parent link='b'/>"
+                             "<child link='c'/></joint>\n"
+                             "<joint name='cb' type='fixed'><parent link='c'/>"
+                             "<child link='b'/></joint>\n</robot>\n",
+                         "cycle.urdf", UrdfImportOptions(), &s, nullptr,
+                         &error));
+  EXPECT_NE(error.find("the joints form a cycle through link"),
+            std::string::npos)
+      << error;
 }
 
 // Issue 19: an axis [1e200, 1e200, 0] overflowed its norm and became the
