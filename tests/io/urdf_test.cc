@@ -238,25 +238,23 @@ TEST(Urdf, SameParentAndChildNamesTheJoint) {
   // link that is the child of two joints.
   const std::string links =
       "<robot name='r'>\n<link name='a'/><link name='b'/><link name='c'/>\n";
-  EXPECT_FALSE(ParseUrdf(links +
-                             "<joint name='ab' type='fixed'><parent link='a'/>"
-                             "<child link='b'/></joint>\n"
-                             "<joint name='bc' type='fixed'><parent link='b'/>"
-                             "<child link='c'/></joint>\n"
-                             "<joint name='cb' type='fixed'><parent link='c'/>"
-                             "<child link='b'/></joint>\n</robot>\n",
-                         "cycle.urdf", UrdfImportOptions(), &s, nullptr,
-                         &error));
+  EXPECT_FALSE(
+      ParseUrdf(links + "<joint name='ab' type='fixed'><parent link='a'/>"
+                        "<child link='b'/></joint>\n"
+                        "<joint name='bc' type='fixed'><parent link='b'/>"
+                        "<child link='c'/></joint>\n"
+                        "<joint name='cb' type='fixed'><parent link='c'/>"
+                        "<child link='b'/></joint>\n</robot>\n",
+                "cycle.urdf", UrdfImportOptions(), &s, nullptr, &error));
   EXPECT_EQ(error,
             "cycle.urdf:5: joint 'cb': link 'b' is already the child of joint "
             "'ab' (line 3)");
-  EXPECT_FALSE(ParseUrdf(links +
-                             "<joint name='bc' type='fixed'><parent link='b'/>"
-                             "<child link='c'/></joint>\n"
-                             "<joint name='cb' type='fixed'><parent link='c'/>"
-                             "<child link='b'/></joint>\n</robot>\n",
-                         "cycle.urdf", UrdfImportOptions(), &s, nullptr,
-                         &error));
+  EXPECT_FALSE(
+      ParseUrdf(links + "<joint name='bc' type='fixed'><parent link='b'/>"
+                        "<child link='c'/></joint>\n"
+                        "<joint name='cb' type='fixed'><parent link='c'/>"
+                        "<child link='b'/></joint>\n</robot>\n",
+                "cycle.urdf", UrdfImportOptions(), &s, nullptr, &error));
   EXPECT_NE(error.find("the joints form a cycle through link"),
             std::string::npos)
       << error;

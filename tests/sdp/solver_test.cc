@@ -341,8 +341,7 @@ TEST(Solver, LimitStopReportsTheBestIterate) {
 // depend on the machine's load; any positive limit, also infinity, is valid.
 TEST(Solver, DefaultHasNoTimeLimit) {
   const Solver::Options defaults;
-  EXPECT_EQ(defaults.max_time_seconds,
-            std::numeric_limits<double>::infinity());
+  EXPECT_EQ(defaults.max_time_seconds, std::numeric_limits<double>::infinity());
   std::string error;
   EXPECT_TRUE(defaults.IsValid(&error)) << error;
   Solver::Options options;
