@@ -5,6 +5,7 @@
 
 #include "ceres_ik/forward_kinematics.h"
 #include "ceres_ik/internal/enum_names.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 
@@ -24,22 +25,23 @@ bool ValidateObservations(const Skeleton& skeleton,
     const std::string label = "observation #" + std::to_string(i);
     if (o.joint < 0 || o.joint >= skeleton.num_joints()) {
       return fail(label + ": joint index " + std::to_string(o.joint) +
-                  " is not a joint of skeleton '" + skeleton.name() + "'");
+                  " is not a joint of skeleton " +
+                  sdp::internal::Quote(skeleton.name()));
     }
-    const std::string& name = skeleton.joint(o.joint).name;
+    const std::string name = sdp::internal::Quote(skeleton.joint(o.joint).name);
     if (!o.position.allFinite()) {
-      return fail(label + " (joint '" + name + "'): position is not finite");
+      return fail(label + " (joint " + name + "): position is not finite");
     }
     if (!ObservedPositionInRange(o.position)) {
-      return fail(label + " (joint '" + name +
-                  "'): position is out of range (|coordinate| <= 1e9 mm)");
+      return fail(label + " (joint " + name +
+                  "): position is out of range (|coordinate| <= 1e9 mm)");
     }
     if (!ObservationWeightInRange(o.weight)) {
-      return fail(label + " (joint '" + name +
-                  "'): weight must be finite, > 0 and <= 1e9");
+      return fail(label + " (joint " + name +
+                  "): weight must be finite, > 0 and <= 1e9");
     }
     if (seen[o.joint]) {
-      return fail(label + ": joint '" + name + "' is observed twice");
+      return fail(label + ": joint " + name + " is observed twice");
     }
     seen[o.joint] = true;
   }

@@ -78,7 +78,7 @@ bool ValidateJoint(const JointSpec& joint, int index, bool is_root,
     const DofSpec& dof = joint.dofs[k];
     const std::string dof_label =
         label + ": dofs[" + std::to_string(k) + "]" +
-        (dof.name.empty() ? "" : " ('" + dof.name + "')");
+        (dof.name.empty() ? "" : " (" + sdp::internal::Quote(dof.name) + ")");
     if (!AllFinite(dof.axis)) {
       return SetError(error, dof_label + ": field 'axis' is not finite");
     }

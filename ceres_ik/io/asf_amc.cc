@@ -592,8 +592,8 @@ bool AsfParser::Build(const AsfImportOptions& options, AsfSkeleton* asf) {
 
   for (size_t b = 0; b < bones_.size(); ++b) {
     if (parent_line_[b] == 0) {
-      return Fail(bones_[b].bone.line,
-                  "bone '" + bones_[b].bone.name + "' is not in ':hierarchy'");
+      return Fail(bones_[b].bone.line, "bone " + Quote(bones_[b].bone.name) +
+                                           " is not in ':hierarchy'");
     }
   }
   // Per bone: C_b, and whether it has children.

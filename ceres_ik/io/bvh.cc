@@ -676,16 +676,16 @@ bool FormatBvh(const Skeleton& skeleton, const std::vector<Pose>& poses,
   for (size_t f = 0; f < poses.size(); ++f) {
     if (!poses[f].IsValidFor(skeleton)) {
       *error = "BVH export: pose of frame " + std::to_string(f) +
-               " is not valid for skeleton '" + skeleton.name() +
-               "' (angle count or non-finite value)";
+               " is not valid for skeleton " + Quote(skeleton.name()) +
+               " (angle count or non-finite value)";
       return false;
     }
   }
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     const std::string& name = skeleton.joint(j).name;
     if (name.find_first_of("{}\n\r") != std::string::npos) {
-      *error = "BVH export: joint name '" + name +
-               "' contains a brace or a line break";
+      *error = "BVH export: joint name " + Quote(name) +
+               " contains a brace or a line break";
       return false;
     }
   }

@@ -196,8 +196,8 @@ bool JsonReader::CheckFormatAndVersion(const Json& root,
     std::string given;
     if (!GetString(root, "", "format", &given)) return false;
     if (given != format) {
-      return Fail("/format",
-                  "expected \"" + format + "\", got \"" + given + "\"");
+      return Fail("/format", "expected \"" + format + "\", got " +
+                                 sdp::internal::Quote(given));
     }
   }
   if (root.contains("version")) {
@@ -318,8 +318,9 @@ bool ReadUnits(const Json& root, JsonReader* reader, double* mm_per_unit,
     } else if (unit == "in") {
       *mm_per_unit = 25.4;
     } else {
-      return reader->Fail("/units/length", "unknown length unit '" + unit +
-                                               "' (use mm, cm, m or in)");
+      return reader->Fail("/units/length", "unknown length unit " +
+                                               sdp::internal::Quote(unit) +
+                                               " (use mm, cm, m or in)");
     }
   }
   auto angle = it->find("angle");
@@ -333,8 +334,9 @@ bool ReadUnits(const Json& root, JsonReader* reader, double* mm_per_unit,
     } else if (unit == "rad") {
       *rad_per_unit = 1.0;
     } else {
-      return reader->Fail("/units/angle",
-                          "unknown angle unit '" + unit + "' (use deg or rad)");
+      return reader->Fail("/units/angle", "unknown angle unit " +
+                                              sdp::internal::Quote(unit) +
+                                              " (use deg or rad)");
     }
   }
   return true;

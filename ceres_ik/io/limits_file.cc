@@ -5,6 +5,7 @@
 
 #include "ceres_ik/io/internal/json_reader.h"
 #include "sdp/internal/logging.h"
+#include "sdp/internal/quote.h"
 
 namespace ceres_ik {
 namespace {
@@ -150,8 +151,8 @@ bool ApplyLimitsJson(const std::string& text, const std::string& source,
       if (dof == dof_by_name.end() && joint < 0) {
         reader.Fail(path,
                     "names no DOF (\"joint.dofname\") and no joint of "
-                    "skeleton '" +
-                        input.name() + "'");
+                    "skeleton " +
+                        sdp::internal::Quote(input.name()));
         *error = reader.error();
         return false;
       }

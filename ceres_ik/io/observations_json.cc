@@ -35,12 +35,14 @@ bool ReadFrame(const Json& joints, const std::string& path,
     if (o.joint < 0) {
       return reader->Fail(item + "/name",
                           "unknown joint " + sdp::internal::Quote(name) +
-                              " (not in skeleton '" + skeleton.name() + "')");
+                              " (not in skeleton " +
+                              sdp::internal::Quote(skeleton.name()) + ")");
     }
     if (seen_at[o.joint] >= 0) {
       return reader->Fail(item + "/name",
-                          "joint '" + name + "' already observed at " + path +
-                              "/" + std::to_string(seen_at[o.joint]));
+                          "joint " + sdp::internal::Quote(name) +
+                              " already observed at " + path + "/" +
+                              std::to_string(seen_at[o.joint]));
     }
     seen_at[o.joint] = static_cast<int>(i);
     if (!value.contains("position")) {

@@ -93,6 +93,38 @@ int FindTooDeepElement(const std::string& xml) {
   return 0;
 }
 
+// The line of the first byte sequence that is not UTF-8, or 0. TinyXML
+// (2.6.2, ours and urdfdom's) steps over a truncated multi-byte sequence at
+// the end of the text and reads past it (heap-buffer-overflow, found by
+// fuzz_urdf).
+int FindInvalidUtf8(const std::string& xml) {
+  int line = 1;
+  const size_t n = xml.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned char c = static_cast<unsigned char>(xml[i]);
+    if (c == '\n') ++line;
+    int follow = 0;
+    if (c < 0x80) {
+      follow = 0;
+    } else if (c >= 0xc2 && c <= 0xdf) {
+      follow = 1;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      follow = 2;
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      follow = 3;
+    } else {
+      return line;  // A continuation byte without a lead, or 0xc0, 0xc1, 0xf5+.
+    }
+    if (follow > 0 && i + follow >= n) return line;
+    for (int k = 1; k <= follow; ++k) {
+      const unsigned char d = static_cast<unsigned char>(xml[i + k]);
+      if (d < 0x80 || d > 0xbf) return line;
+    }
+    i += 1 + follow;
+  }
+  return 0;
+}
+
 // Collects urdfdom's messages while it parses, instead of printing them.
 class CollectingHandler : public console_bridge::OutputHandler {
  public:
@@ -152,6 +184,12 @@ bool ParseUrdf(const std::string& xml, const std::string& source,
                std::vector<std::string>* warnings, std::string* error) {
   // 1. XML syntax, with a position, and the lines of the elements.
   ElementLines lines;
+  if (const int bad = FindInvalidUtf8(xml); bad > 0) {
+    *error = source + ":" + std::to_string(bad) +
+             ": XML error: the text is not UTF-8 (a byte sequence that is "
+             "not a character)";
+    return false;
+  }
   if (const int deep = FindTooDeepElement(xml); deep > 0) {
     *error = source + ":" + std::to_string(deep) +
              ": XML error: elements nested deeper than " +

@@ -258,6 +258,15 @@ TEST(Urdf, SameParentAndChildNamesTheJoint) {
   EXPECT_NE(error.find("the joints form a cycle through link"),
             std::string::npos)
       << error;
+  // Found by fuzz_urdf: TinyXML read past the end of a text ending in a
+  // truncated UTF-8 sequence (heap-buffer-overflow under ASan).
+  EXPECT_FALSE(ParseUrdf(std::string("<robot name='r'>\n<link name='a") +
+                             "\xc5\xc5",
+                         "utf8.urdf", UrdfImportOptions(), &s, nullptr,
+                         &error));
+  EXPECT_EQ(error,
+            "utf8.urdf:2: XML error: the text is not UTF-8 (a byte sequence "
+            "that is not a character)");
 }
 
 // Issue 19: an axis [1e200, 1e200, 0] overflowed its norm and became the
