@@ -44,13 +44,16 @@ std::string CleanJsonMessage(std::string_view what) {
       std::string_view("NnIi").find(token[start]) != std::string_view::npos) {
     hint = " (NaN and Infinity are not JSON numbers)";
   }
-  // Quote() reads at most its excerpt; its byte count is the token's size.
+  // As Quote(), reading at most its excerpt of the (maybe huge) token.
   const size_t excerpt = std::min(token.size(), sdp::internal::kMaxQuotedBytes);
-  std::string quoted =
-      sdp::internal::Quote(std::string(token.substr(0, excerpt)));
-  if (token.size() > excerpt) {
-    quoted.pop_back();  // The closing quote.
+  std::string quoted = "'";
+  const size_t taken = sdp::internal::AppendEscaped(
+      std::string(token.substr(0, excerpt)), sdp::internal::kMaxQuotedBytes,
+      /*escape_quotes=*/true, &quoted);
+  if (taken < token.size()) {
     quoted += "...' (" + std::to_string(token.size()) + " bytes)";
+  } else {
+    quoted += "'";
   }
   return std::string(what.substr(0, open)) + quoted +
          std::string(what.substr(close + 1)) + hint;
