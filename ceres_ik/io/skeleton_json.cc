@@ -1,7 +1,9 @@
 #include "ceres_ik/io/skeleton_json.h"
 
 #include <cmath>
+#include <utility>
 
+#include "ceres_ik/internal/safe_normalize.h"
 #include "ceres_ik/io/internal/json_reader.h"
 
 namespace ceres_ik {
@@ -28,10 +30,11 @@ bool ReadRestRotation(const Json& value, const std::string& path,
     double angle = 0.0;
     if (!reader->AsVector3(value["axis"], path + "/axis", &axis)) return false;
     if (!reader->GetNumber(value, path, "angle", &angle)) return false;
-    if (axis.norm() == 0.0) {
+    // Overflow-safe: [1e200, 1e200, 0] is a direction, not zero.
+    if (!internal::SafeNormalize(&axis)) {
       return reader->Fail(path + "/axis", "axis is the zero vector");
     }
-    *rotation = Eigen::AngleAxisd(angle * rad_per_unit, axis.normalized());
+    *rotation = Eigen::AngleAxisd(angle * rad_per_unit, axis);
     return true;
   }
   if (value.contains("rpy")) {
@@ -51,10 +54,9 @@ bool ReadRestRotation(const Json& value, const std::string& path,
       return false;
     }
     *rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-    if (rotation->norm() == 0.0) {
+    if (!internal::SafeNormalize(&rotation->coeffs())) {
       return reader->Fail(path + "/quaternion_wxyz", "zero quaternion");
     }
-    rotation->normalize();
     return true;
   }
   return reader->Fail(path,
@@ -65,6 +67,10 @@ bool ReadRestRotation(const Json& value, const std::string& path,
 bool ReadDof(const Json& value, const std::string& path, double rad_per_unit,
              JsonReader* reader, DofSpec* dof) {
   if (!reader->RequireObject(value, path)) return false;
+  if (!reader->CheckKnownFields(value, path,
+                                {"name", "axis", "limits", "comment"})) {
+    return false;
+  }
   if (value.contains("name")) {
     if (!reader->GetString(value, path, "name", &dof->name)) return false;
   }
@@ -73,7 +79,7 @@ bool ReadDof(const Json& value, const std::string& path, double rad_per_unit,
   if (!reader->AsVector3(value["axis"], path + "/axis", &dof->axis)) {
     return false;
   }
-  if (dof->axis.norm() == 0.0) {
+  if (internal::IsZeroVector(dof->axis)) {
     return reader->Fail(path + "/axis", "axis is the zero vector");
   }
   if (!value.contains("limits")) {
@@ -94,12 +100,10 @@ bool ReadDof(const Json& value, const std::string& path, double rad_per_unit,
 bool ReadJoint(const Json& value, const std::string& path, double mm_per_unit,
                double rad_per_unit, JsonReader* reader, JointSpec* joint) {
   if (!reader->RequireObject(value, path)) return false;
-  static const char* const kKnown[] = {"name",          "parent", "offset",
-                                       "rest_rotation", "dofs",   "comment"};
-  for (auto it = value.begin(); it != value.end(); ++it) {
-    bool known = false;
-    for (const char* key : kKnown) known = known || it.key() == key;
-    if (!known) return reader->Fail(path, "unknown field '" + it.key() + "'");
+  if (!reader->CheckKnownFields(
+          value, path,
+          {"name", "parent", "offset", "rest_rotation", "dofs", "comment"})) {
+    return false;
   }
   if (!reader->GetString(value, path, "name", &joint->name)) return false;
   if (joint->name.empty()) return reader->Fail(path + "/name", "empty name");
@@ -158,6 +162,11 @@ bool ParseSkeletonJson(const std::string& text, const std::string& source,
     return false;
   };
   if (!reader.RequireObject(root, "")) return fail();
+  if (!reader.CheckKnownFields(root, "",
+                               {"format", "version", "name", "description",
+                                "units", "joints", "comment"})) {
+    return fail();
+  }
   if (!reader.CheckFormatAndVersion(root, kFormat, kVersion)) return fail();
   std::string name;
   if (root.contains("name") && !reader.GetString(root, "", "name", &name)) {
@@ -177,14 +186,19 @@ bool ParseSkeletonJson(const std::string& text, const std::string& source,
     return fail();
   }
   std::vector<JointSpec> joints;
+  joints.reserve(joints_it->size());
   for (size_t i = 0; i < joints_it->size(); ++i) {
     JointSpec joint;
     if (!ReadJoint((*joints_it)[i], "/joints/" + std::to_string(i), mm_per_unit,
                    rad_per_unit, &reader, &joint)) {
       return fail();
     }
-    joints.push_back(joint);
+    joints.push_back(std::move(joint));
+    // Each joint's DOM is released once read: the DOM is several times the
+    // size of the joints (a 100k-joint chain: ~100 MB).
+    (*joints_it)[i] = nullptr;
   }
+  root = Json();
   std::string validation;
   if (!Skeleton::Create(name, joints, skeleton, &validation)) {
     *error = source + ": " + validation;
