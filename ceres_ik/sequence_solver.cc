@@ -13,6 +13,7 @@
 #include "ceres_ik/internal/enum_names.h"
 #include "ceres_ik/internal/multi_frame_inputs.h"
 #include "ceres_ik/internal/stopwatch.h"
+#include "ceres_ik/statistics.h"
 #include "ceres_ik/synthetic.h"
 #include "sdp/internal/logging.h"
 
@@ -22,16 +23,6 @@ namespace {
 using internal::MillisecondsSince;
 
 using Clock = std::chrono::steady_clock;
-
-// Linear interpolation between order statistics (the "type 7" quantile of
-// R and NumPy); `sorted` ascending and non-empty.
-double Quantile(const std::vector<double>& sorted, double q) {
-  const double position = q * static_cast<double>(sorted.size() - 1);
-  const size_t below = static_cast<size_t>(std::floor(position));
-  const size_t above = std::min(below + 1, sorted.size() - 1);
-  const double t = position - static_cast<double>(below);
-  return sorted[below] + t * (sorted[above] - sorted[below]);
-}
 
 double Median(std::vector<double> values) {
   if (values.empty()) return 0.0;

@@ -4,18 +4,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include "ceres_ik/statistics.h"
+
 namespace ceres_ik {
 namespace {
-
-// Linear interpolation between order statistics (NumPy's default), as
-// SequenceSolver's summary; `sorted` ascending and non-empty.
-double Quantile(const std::vector<double>& sorted, double q) {
-  const double position = q * static_cast<double>(sorted.size() - 1);
-  const size_t below = static_cast<size_t>(std::floor(position));
-  const size_t above = std::min(below + 1, sorted.size() - 1);
-  const double t = position - static_cast<double>(below);
-  return sorted[below] + t * (sorted[above] - sorted[below]);
-}
 
 // Limit violations above this count (deg): 1e-6 deg is far below any
 // joint's accuracy, far above round-off.
